@@ -1,0 +1,128 @@
+"""Compiled pair kernels of the rough-disk model (no Python objects inside).
+
+For a pair (i, j) with minimum-image separation d = x_j - x_i, r = |d|,
+theta = atan2(d_y, d_x), R = R_i + R_j:
+
+    omega = (R_i u_i + R_j u_j) / R - theta
+    h     = r - R + R f(omega)
+    v(h)  = h^2 / 2  for h < 0, else 0
+
+Gradients (n = d/r, t = (-d_y, d_x)/r):
+
+    dh/dx_i = -n + (R f'(omega) / r) t,   dh/dx_j = -dh/dx_i
+    dh/du_i = R_i f'(omega),              dh/du_j = R_j f'(omega)
+
+so the force on i is F_i = -h dh/dx_i and the generalised force on u_i is
+tau_i = -h R_i f'(omega).  Along n and t the contact force on j has the
+components f_n = -h and f_t = h R f'(omega) / r, hence
+|f_t / f_n| = R |f'(omega)| / r (paper).  With mu = 0 the angular part is
+skipped and h = r - R exactly: harmonic disks.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+
+@nb.njit(cache=True, inline="always")
+def min_image(d, L):
+    """Minimum image of a separation component, valid for |d| < 3L/2."""
+    if d > 0.5 * L:
+        return d - L
+    if d < -0.5 * L:
+        return d + L
+    return d
+
+
+@nb.njit(cache=True, inline="always")
+def overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2):
+    """(dx, dy, r, h, f'(omega), omega) of a pair, or h = +inf when it cannot touch.
+
+    A pair interacts only for r < (R_i + R_j)(1 + max f); ``reach2`` is
+    (1 + max f)^2, so distant pairs are rejected before any sqrt or atan2.
+    The profile is evaluated only if ``rough``.
+    """
+    dx = min_image(pos[j, 0] - pos[i, 0], L)
+    dy = min_image(pos[j, 1] - pos[i, 1], L)
+    R = rad[i] + rad[j]
+    r2 = dx * dx + dy * dy
+    if r2 >= reach2 * R * R:
+        return dx, dy, 0.0, math.inf, 0.0, 0.0
+    r = math.sqrt(r2)
+    if not rough:
+        return dx, dy, r, r - R, 0.0, 0.0
+    omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
+    f, fp, _ = kernel(omega, params)
+    return dx, dy, r, r - R + R * f, fp, omega
+
+
+@nb.njit(cache=True)
+def energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough,
+                  force, tau_r):
+    """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
+
+    ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
+    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch.
+    """
+    force[:] = 0.0
+    tau_r[:] = 0.0
+    V = 0.0
+    for k in range(npairs):
+        i, j = pairs[k, 0], pairs[k, 1]
+        dx, dy, r, h, fp, _ = overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2)
+        if h >= 0.0:
+            continue
+        V += 0.5 * h * h
+        # F_j = -h dh/dx_j = -h (n - (R f'/r) t); F_i = -F_j
+        R = rad[i] + rad[j]
+        a = -h / r
+        b = h * R * fp / (r * r)
+        fx = a * dx - b * dy
+        fy = a * dy + b * dx
+        force[j, 0] += fx
+        force[j, 1] += fy
+        force[i, 0] -= fx
+        force[i, 1] -= fy
+        if rough:
+            g = -h * fp
+            tau_r[i] += g
+            tau_r[j] += g
+    return V
+
+
+@nb.njit(cache=True)
+def max_residual(force, tau_r):
+    """max_i |F_i|^2 + (tau_i / R_i)^2, the convergence measure of FIRE."""
+    m = 0.0
+    for i in range(force.shape[0]):
+        s = force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
+        if s > m:
+            m = s
+    return m
+
+
+@nb.njit(cache=True)
+def contact_data(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough, out):
+    """Every overlapping pair (h < 0) of the list, written to ``out``.
+
+    Columns of ``out[c]``: i, j, h, omega, f_n, f_t, f'(omega).  Returns the
+    number of contacts.  f_n = -h > 0 and f_t = h R f'/r are the components of
+    the force on j along n and t.
+    """
+    c = 0
+    for k in range(npairs):
+        i, j = pairs[k, 0], pairs[k, 1]
+        dx, dy, r, h, fp, omega = overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2)
+        if h >= 0.0:
+            continue
+        R = rad[i] + rad[j]
+        out[c, 0] = i
+        out[c, 1] = j
+        out[c, 2] = h
+        out[c, 3] = omega
+        out[c, 4] = -h
+        out[c, 5] = h * R * fp / r
+        out[c, 6] = fp
+        c += 1
+    return c

@@ -1,0 +1,235 @@
+"""FIRE energy minimisation over the 3N coordinates (x_i, y_i, u_i).
+
+FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) with the
+semi-implicit Euler integrator and the half-step back on uphill motion.  The
+translations have unit mass; the angle u_i has the inertia R_i^2, i.e. the arc
+length s_i = R_i u_i moves with unit mass under the force tau_i / R_i.  With
+this choice every coordinate has the same units and, for mu ~ 1, comparable
+stiffness, and FIRE's power F.v and the mixing are those of the arc lengths.
+
+Converged means max_i |F_i|^2 + (tau_i / R_i)^2 < tol.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numba as nb
+import numpy as np
+
+from . import kernels
+from .model import Configuration, Surface, check_box
+from .neighbours import PairList, build_pairs
+
+CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE = 0, 1, 2, 3
+MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached",
+            NOT_FINITE: "non-finite energy or force"}
+
+
+@dataclass(frozen=True)
+class FireParams:
+    """Parameters of FIRE 2.0 (defaults tuned for harmonic contacts of unit stiffness).
+
+    tol        -- convergence threshold on max_i |F_i|^2 + (tau_i/R_i)^2
+    max_iter   -- iteration cap of one minimisation
+    dt_start, dt_max, dt_min -- time steps; dt_max is divided by sqrt(1 + mu^2)
+    n_delay    -- downhill steps before dt may grow
+    f_inc, f_dec, alpha_start, f_alpha -- the usual FIRE constants
+    skin       -- Verlet skin as a fraction of the smallest radius
+    """
+
+    tol: float = 1e-25
+    max_iter: int = 1_000_000
+    dt_start: float = 0.1
+    dt_max: float = 1.0
+    dt_min: float = 1e-4
+    n_delay: int = 5
+    f_inc: float = 1.1
+    f_dec: float = 0.5
+    alpha_start: float = 0.1
+    f_alpha: float = 0.99
+    skin: float = 0.2
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"{f.name} must be a finite number > 0 (got {v!r})")
+        if not isinstance(self.max_iter, int) or not isinstance(self.n_delay, int):
+            raise ValueError("max_iter and n_delay must be integers")
+        if not self.dt_min <= self.dt_start <= self.dt_max:
+            raise ValueError("time steps must satisfy dt_min <= dt_start <= dt_max")
+        if not (self.f_inc > 1 and 0 < self.f_dec < 1 and 0 < self.f_alpha < 1
+                and self.alpha_start < 1):
+            raise ValueError("need f_inc > 1, 0 < f_dec < 1, 0 < f_alpha < 1, alpha_start < 1")
+
+
+@dataclass(frozen=True)
+class FireResult:
+    """Outcome of one minimisation (compare scipy's OptimizeResult).
+
+    converged    -- True iff max residual < tol
+    status       -- CONVERGED, MAX_ITER or NOT_FINITE; ``message`` says which
+    iterations   -- FIRE steps taken
+    energy       -- final V_N
+    max_residual -- final max_i |F_i|^2 + (tau_i / R_i)^2
+    """
+
+    converged: bool
+    status: int
+    message: str
+    iterations: int
+    energy: float
+    max_residual: float
+
+
+@nb.njit(cache=True)
+def _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r):
+    return kernels.energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2,
+                                 rough, force, tau_r)
+
+
+@nb.njit(cache=True)
+def fire_loop(pos, u, rad, L, kernel, params, rough, reach, skin, pairs, ref, vel,
+              force, tau_r, st, c):
+    """Run FIRE 2.0 until convergence, the cap, or a full pair list.
+
+    ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
+    and written, so a call interrupted by a full list resumes exactly.
+    ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha]``.
+    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
+    """
+    tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
+    n_delay, f_inc, f_dec, a0, f_alpha = c[4], c[5], c[6], c[7], c[8]
+    dt, alpha, n_pos, it, npairs = st[0], st[1], st[2], st[3], int(st[4])
+    N = pos.shape[0]
+    reach2 = reach * reach
+    half_skin2 = 0.25 * skin * skin
+    V = _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r)
+    res = kernels.max_residual(force, tau_r)
+    status = CONVERGED
+    while res >= tol:
+        if not (math.isfinite(V) and math.isfinite(res)):
+            status = NOT_FINITE
+            break
+        if it >= max_iter:
+            status = MAX_ITER
+            break
+        P = 0.0
+        for i in range(N):
+            P += force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1] + tau_r[i] * vel[i, 2]
+        if P > 0.0:
+            n_pos += 1
+            if n_pos > n_delay:
+                dt = min(dt * f_inc, dt_max)
+                alpha *= f_alpha
+        else:
+            n_pos = 0
+            dt = max(dt * f_dec, dt_min)
+            alpha = a0
+            for i in range(N):
+                pos[i, 0] -= 0.5 * dt * vel[i, 0]
+                pos[i, 1] -= 0.5 * dt * vel[i, 1]
+                u[i] -= 0.5 * dt * vel[i, 2] / rad[i]
+                vel[i, 0] = 0.0
+                vel[i, 1] = 0.0
+                vel[i, 2] = 0.0
+        vv = 0.0
+        ff = 0.0
+        for i in range(N):
+            vel[i, 0] += dt * force[i, 0]
+            vel[i, 1] += dt * force[i, 1]
+            vel[i, 2] += dt * tau_r[i]
+            vv += vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
+            ff += force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
+        mix = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
+        moved2 = 0.0
+        for i in range(N):
+            vel[i, 0] = (1.0 - alpha) * vel[i, 0] + mix * force[i, 0]
+            vel[i, 1] = (1.0 - alpha) * vel[i, 1] + mix * force[i, 1]
+            vel[i, 2] = (1.0 - alpha) * vel[i, 2] + mix * tau_r[i]
+            pos[i, 0] += dt * vel[i, 0]
+            pos[i, 1] += dt * vel[i, 1]
+            u[i] += dt * vel[i, 2] / rad[i]
+            d2 = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2
+            moved2 = max(moved2, d2)
+        it += 1
+        if moved2 > half_skin2:
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, ref)
+            if npairs > pairs.shape[0]:
+                status = LIST_FULL
+                break
+        V = _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r)
+        res = kernels.max_residual(force, tau_r)
+    st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
+    return status
+
+
+class Workspace:
+    """Mutable state of one system under minimisation and compression.
+
+    Holds positions, angles, the pair list and FIRE's buffers, so that a
+    protocol of thousands of minimisations allocates nothing per step.
+    """
+
+    def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams()):
+        self.surface = surface
+        self.fire = fire
+        self.radii = np.array(config.radii)
+        self.pos = np.array(config.positions)
+        self.u = np.array(config.angles)
+        self.L = config.box_length
+        self.skin = fire.skin * float(self.radii.min())
+        self.reach = check_box(config, surface, self.skin)
+        self.plist = PairList(config.N, self.reach, self.skin)
+        self.vel = np.zeros((config.N, 3))
+        self.force = np.zeros((config.N, 2))
+        self.tau_r = np.zeros(config.N)
+        self.plist.build(self.pos, self.radii, self.L)
+
+    @property
+    def config(self) -> Configuration:
+        return Configuration(self.pos.copy(), self.u.copy(), self.radii.copy(), self.L)
+
+    @property
+    def phi(self) -> float:
+        return float(np.pi * np.sum(self.radii**2) / self.L**2)
+
+    def set_box(self, L: float) -> None:
+        """Rescale the box to side L, moving the centres affinely (angles unchanged)."""
+        self.pos *= L / self.L
+        self.L = L
+        self.plist.build(self.pos, self.radii, self.L)
+
+    def fire_constants(self, fire: FireParams) -> np.ndarray:
+        dt_max = fire.dt_max / math.sqrt(1.0 + self.surface.mu**2)
+        return np.array([fire.tol, fire.max_iter, dt_max, min(fire.dt_min, dt_max),
+                         fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha])
+
+    def minimise(self, surface: Surface | None = None) -> FireResult:
+        """Minimise V from the current state with FIRE (velocities start at rest)."""
+        surface = surface or self.surface
+        fire = self.fire
+        c = self.fire_constants(fire)
+        st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
+                       self.plist.count, 0.0, 0.0])
+        self.vel[:] = 0.0
+        while True:
+            status = fire_loop(self.pos, self.u, self.radii, self.L, surface.kernel,
+                               surface.params, not surface.smooth, self.reach, self.skin,
+                               self.plist.pairs, self.plist.ref, self.vel, self.force,
+                               self.tau_r, st, c)
+            if status != LIST_FULL:
+                break
+            self.plist.build(self.pos, self.radii, self.L)
+            st[4] = self.plist.count
+        self.plist.count = int(st[4])
+        return FireResult(status == CONVERGED, status, MESSAGES[status], int(st[3]),
+                          float(st[5]), float(st[6]))
+
+
+def minimise(config: Configuration, surface: Surface, fire: FireParams = FireParams()):
+    """Minimise V_N of ``config`` with FIRE; returns (FireResult, final Configuration)."""
+    ws = Workspace(config, surface, fire)
+    result = ws.minimise()
+    return result, ws.config

@@ -1,0 +1,131 @@
+"""Verlet pair lists built from cell lists in a periodic square box.
+
+A pair (i, j) can touch only if r_ij < (R_i + R_j)(1 + max f) (the rough
+surface reaches out by R max f beyond the reference disk).  The list holds
+every pair with r_ij < (R_i + R_j)(1 + max f) + skin, so it stays complete
+until some particle has moved by skin/2 since the list was built; the
+minimiser checks that and rebuilds.  Building costs O(N) with a cell list of
+cells no smaller than the largest list range; boxes with fewer than three
+cells per side fall back to the O(N^2) loop over all pairs.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def wrap(pos, L):
+    """Map every position into [0, L)^2 (an exact shift by multiples of L)."""
+    for i in range(pos.shape[0]):
+        for a in range(2):
+            x = pos[i, a] - L * math.floor(pos[i, a] / L)
+            if x >= L:
+                x -= L
+            pos[i, a] = x
+
+
+@nb.njit(cache=True, inline="always")
+def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dx -= L * round(dx / L)
+    dy -= L * round(dy / L)
+    rc = (rad[i] + rad[j]) * reach + skin
+    if dx * dx + dy * dy < rc * rc:
+        if count < pairs.shape[0]:
+            if i < j:
+                pairs[count, 0] = i
+                pairs[count, 1] = j
+            else:
+                pairs[count, 0] = j
+                pairs[count, 1] = i
+        count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def build_pairs(pos, rad, L, reach, skin, pairs, ref):
+    """Wrap ``pos``, fill ``pairs`` and copy ``pos`` into ``ref``; return the pair count.
+
+    ``reach = 1 + max f``.  If the count exceeds ``len(pairs)`` the list is
+    incomplete: the caller must enlarge it and build again.
+    """
+    wrap(pos, L)
+    ref[:, :] = pos
+    N = pos.shape[0]
+    rmax = 0.0
+    for i in range(N):
+        rmax = max(rmax, rad[i])
+    nc = int(L / (2.0 * rmax * reach + skin))
+    count = 0
+    if nc < 3:
+        for i in range(N - 1):
+            for j in range(i + 1, N):
+                count = _try_add(i, j, pos, rad, L, reach, skin, pairs, count)
+        return count
+    head = np.full(nc * nc, -1, dtype=np.int64)
+    nxt = np.empty(N, dtype=np.int64)
+    for i in range(N):
+        cx = min(int(pos[i, 0] / L * nc), nc - 1)
+        cy = min(int(pos[i, 1] / L * nc), nc - 1)
+        c = cx * nc + cy
+        nxt[i] = head[c]
+        head[c] = i
+    for cx in range(nc):
+        for cy in range(nc):
+            i = head[cx * nc + cy]
+            while i >= 0:
+                j = nxt[i]
+                while j >= 0:
+                    count = _try_add(i, j, pos, rad, L, reach, skin, pairs, count)
+                    j = nxt[j]
+                for ox, oy in ((1, 0), (-1, 1), (0, 1), (1, 1)):
+                    j = head[((cx + ox) % nc) * nc + (cy + oy) % nc]
+                    while j >= 0:
+                        count = _try_add(i, j, pos, rad, L, reach, skin, pairs, count)
+                        j = nxt[j]
+                i = nxt[i]
+    return count
+
+
+@nb.njit(cache=True)
+def brute_force_pairs(pos, rad, L, reach):
+    """All pairs that can touch, by the O(N^2) loop (a reference for tests)."""
+    N = pos.shape[0]
+    out = []
+    for i in range(N - 1):
+        for j in range(i + 1, N):
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dx -= L * round(dx / L)
+            dy -= L * round(dy / L)
+            rc = (rad[i] + rad[j]) * reach
+            if dx * dx + dy * dy < rc * rc:
+                out.append((i, j))
+    return out
+
+
+class PairList:
+    """A Verlet list of a configuration, grown on demand.
+
+    ``pairs[:count]`` are index pairs (i < j); ``ref`` the positions at the
+    last build.  ``skin`` defaults to a tenth of the smallest radius.
+    """
+
+    def __init__(self, n_particles: int, reach: float, skin: float):
+        self.reach = reach
+        self.skin = skin
+        self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
+        self.ref = np.zeros((n_particles, 2))
+        self.count = 0
+
+    def build(self, pos: np.ndarray, rad: np.ndarray, L: float) -> None:
+        """Rebuild from ``pos`` (wrapped in place), enlarging the list if needed."""
+        while True:
+            self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.ref)
+            if self.count <= len(self.pairs):
+                return
+            self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)

@@ -1,0 +1,113 @@
+"""Roughness profiles f(theta): the periodic surface modulation of a particle.
+
+A profile is a frozen dataclass holding its parameters plus a compiled kernel
+``kernel(omega, params) -> (f, f', f'')`` that the pair kernels call.  Every
+profile has period pi in theta (so that h_ij = h_ji) and is bounded by
+``max_f``, which sets the interaction range of a pair (see ``neighbours``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def tri(x, eps):
+    """Smoothed triangle wave Tri_eps(x) of period 1 with its first two derivatives.
+
+    Paper, Eq. for Tri_eps: on [0, 1)
+      [0, eps):              -x^2/(2 eps) + 1/4 - eps/2
+      [eps, 1/2 - eps):      -x + 1/4
+      [1/2 - eps, 1/2 + eps): (x - 1/2)^2/(2 eps) - 1/4 + eps/2
+      [1/2 + eps, 1 - eps):   x - 3/4
+      [1 - eps, 1):          -(x - 1)^2/(2 eps) + 1/4 - eps/2
+    Returns (Tri, Tri', Tri'').
+    """
+    x = x - math.floor(x)
+    c = 0.25 - 0.5 * eps
+    if x < eps:
+        return c - x * x / (2.0 * eps), -x / eps, -1.0 / eps
+    if x < 0.5 - eps:
+        return 0.25 - x, -1.0, 0.0
+    if x < 0.5 + eps:
+        d = x - 0.5
+        return d * d / (2.0 * eps) - c, d / eps, 1.0 / eps
+    if x < 1.0 - eps:
+        return x - 0.75, 1.0, 0.0
+    d = x - 1.0
+    return c - d * d / (2.0 * eps), -d / eps, -1.0 / eps
+
+
+@nb.njit(cache=True, inline="always")
+def triangle_kernel(omega, params):
+    """f(omega) = mu (2 pi / n) Tri_eps(n omega / 2 pi) with f' and f''.
+
+    ``params = (n, mu, eps)``.  f' = mu Tri'(.), f'' = mu (n / 2 pi) Tri''(.).
+    """
+    n, mu, eps = params[0], params[1], params[2]
+    k = n / (2.0 * math.pi)
+    t, dt, ddt = tri(k * omega, eps)
+    return mu * t / k, mu * dt, mu * k * ddt
+
+
+def _fail(name: str, allowed: str, value) -> None:
+    raise ValueError(f"{name} must be {allowed} (got {value!r})")
+
+
+@dataclass(frozen=True)
+class TriangleSurface:
+    """The paper's rough surface: f(theta) = mu (2 pi/n) Tri_eps(n theta/2 pi).
+
+    n    -- number of asperities per pi of arc; even, >= 2
+    mu   -- effective friction coefficient, max |f'|; finite, >= 0 (0 = smooth disks)
+    eps  -- smoothing of the triangle's corners, in (0, 1/4]
+    """
+
+    n: int = 10000
+    mu: float = 1.0
+    eps: float = 0.1
+
+    def __post_init__(self):
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)):
+            _fail("n", "an even integer >= 2", self.n)
+        if self.n < 2 or self.n % 2:
+            _fail("n", "an even integer >= 2", self.n)
+        if not (isinstance(self.mu, (int, float, np.floating)) and math.isfinite(self.mu)
+                and self.mu >= 0):
+            _fail("mu", "a finite number >= 0", self.mu)
+        if not (isinstance(self.eps, (int, float, np.floating)) and 0 < self.eps <= 0.25):
+            _fail("eps", "a number in (0, 0.25]", self.eps)
+        object.__setattr__(self, "n", int(self.n))
+        object.__setattr__(self, "mu", float(self.mu))
+        object.__setattr__(self, "eps", float(self.eps))
+
+    kernel = staticmethod(triangle_kernel)
+
+    @property
+    def params(self) -> np.ndarray:
+        """Kernel parameters (n, mu, eps) as float64."""
+        return np.array([self.n, self.mu, self.eps], dtype=np.float64)
+
+    @property
+    def max_f(self) -> float:
+        """Roughness amplitude max f = mu (2 pi/n)(1/4 - eps/2); min f = -max f."""
+        return self.mu * (2.0 * math.pi / self.n) * (0.25 - 0.5 * self.eps)
+
+    @property
+    def smooth(self) -> bool:
+        """True when mu = 0: the model is exactly harmonic disks."""
+        return self.mu == 0.0
+
+    def f(self, theta):
+        """Vectorised f(theta), f'(theta), f''(theta) (for plots and tests)."""
+        theta = np.asarray(theta, dtype=np.float64)
+        out = np.array([triangle_kernel(t, self.params) for t in theta.ravel()])
+        return tuple(out[:, k].reshape(theta.shape) for k in range(3))
+
+
+def smooth_disks() -> TriangleSurface:
+    """Frictionless harmonic disks (mu = 0; n and eps are irrelevant)."""
+    return TriangleSurface(n=2, mu=0.0, eps=0.25)

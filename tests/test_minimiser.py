@@ -1,0 +1,52 @@
+import numpy as np
+import pytest
+
+from roughjam import FireParams, Surface, evaluate, minimise, smooth_disks
+from roughjam.minimiser import MAX_ITER
+
+from conftest import random_configuration
+
+
+@pytest.mark.parametrize("surface", [smooth_disks(), Surface(n=10, mu=1.0, eps=0.1),
+                                     Surface(n=10000, mu=1.0, eps=0.1)])
+def test_fire_reaches_tolerance(surface):
+    c = random_configuration(N=32, phi=0.86, seed=5)
+    if not surface.smooth:   # rough contacts start from small overlaps, as in the protocol
+        c = minimise(c, smooth_disks())[1]
+    res, final = minimise(c, surface)
+    assert res.converged and res.iterations > 0
+    e = evaluate(final, surface)
+    residual = np.max(np.sum(e.forces**2, axis=1) + (e.torques / final.radii) ** 2)
+    assert residual < 1e-25
+    assert res.max_residual == pytest.approx(residual, rel=1e-6, abs=1e-40)
+    assert res.energy == pytest.approx(e.energy, rel=1e-9, abs=1e-30)
+    assert e.energy < evaluate(c, surface).energy
+
+
+def test_fire_reports_the_iteration_cap():
+    c = random_configuration(N=32, phi=0.9, seed=5)
+    res, _ = minimise(c, smooth_disks(), FireParams(max_iter=10))
+    assert not res.converged
+    assert res.status == MAX_ITER and res.iterations == 10
+    assert res.max_residual >= 1e-25 and "cap" in res.message
+
+
+def test_fire_is_deterministic():
+    c = random_configuration(N=32, phi=0.9, seed=6)
+    s = Surface(n=100, mu=0.5, eps=0.1)
+    (r1, c1), (r2, c2) = minimise(c, s), minimise(c, s)
+    assert r1 == r2 and np.array_equal(c1.positions, c2.positions)
+
+
+def test_already_relaxed_configuration_takes_no_step():
+    c = random_configuration(N=16, phi=0.1, seed=0)
+    res, _ = minimise(c, smooth_disks())
+    res2, _ = minimise(_, smooth_disks())
+    assert res2.converged and res2.iterations == 0
+
+
+@pytest.mark.parametrize("kw", [dict(tol=0.0), dict(max_iter=0), dict(dt_max=-1.0),
+                                dict(f_dec=1.5), dict(dt_start=5.0)])
+def test_invalid_fire_params_rejected(kw):
+    with pytest.raises(ValueError):
+        FireParams(**kw)

@@ -1,0 +1,49 @@
+import numpy as np
+import pytest
+
+from roughjam import Surface, contacts
+from roughjam.neighbours import PairList, brute_force_pairs
+
+from conftest import random_configuration
+
+
+def listed_within_reach(c, reach, skin):
+    pos = np.array(c.positions)
+    pl = PairList(c.N, reach, skin)
+    pl.build(pos, c.radii, c.box_length)
+    pairs = pl.pairs[:pl.count]
+    d = pos[pairs[:, 1]] - pos[pairs[:, 0]]
+    d -= c.box_length * np.round(d / c.box_length)
+    r = np.linalg.norm(d, axis=1)
+    R = c.radii[pairs[:, 0]] + c.radii[pairs[:, 1]]
+    assert len({tuple(p) for p in pairs}) == len(pairs), "duplicate pairs"
+    assert np.all(r < R * reach + skin)
+    return {tuple(p) for p in pairs[r < R * reach]}
+
+
+@pytest.mark.parametrize("N, phi", [(8, 0.3), (16, 0.8), (64, 0.84), (512, 0.84), (600, 0.2)])
+@pytest.mark.parametrize("max_f", [0.0, 0.05, 0.3])
+@pytest.mark.parametrize("skin", [0.0, 0.1])
+def test_pair_list_equals_brute_force(N, phi, max_f, skin):
+    reach = 1.0 + max_f
+    c = random_configuration(N=N, phi=phi, seed=N)
+    if 2 * 0.7 * reach + skin >= c.box_length / 2:
+        pytest.skip("box too small for minimum image")
+    found = listed_within_reach(c, reach, skin)
+    expected = {tuple(p) for p in brute_force_pairs(np.array(c.positions), c.radii,
+                                                    c.box_length, reach)}
+    assert found == expected
+
+
+def test_rough_pairs_beyond_reference_contact_are_found():
+    s = Surface(n=2, mu=1.0, eps=0.1)   # max f ~ 0.63: asperities reach far
+    c = random_configuration(N=64, phi=0.5, seed=3)
+    ct = contacts(c, s)
+    d = c.positions[ct.j] - c.positions[ct.i]
+    d -= c.box_length * np.round(d / c.box_length)
+    beyond = np.linalg.norm(d, axis=1) > c.radii[ct.i] + c.radii[ct.j]
+    assert beyond.sum() > 0
+    reach = 1 + s.max_f
+    expected = {tuple(p) for p in brute_force_pairs(np.array(c.positions), c.radii,
+                                                    c.box_length, reach)}
+    assert {(int(i), int(j)) for i, j in zip(ct.i, ct.j)} <= expected
