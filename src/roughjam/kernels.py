@@ -57,37 +57,76 @@ def overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2):
     return dx, dy, r, r - R + R * f, fp, omega
 
 
-@nb.njit(cache=True)
-def energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough,
-                  force, tau_r):
-    """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
+@nb.njit(cache=True, inline="always")
+def separation(i, j, pos, L):
+    """Minimum-image d = x_j - x_i and r^2 (positions wrapped at the last list build)."""
+    dx = min_image(pos[j, 0] - pos[i, 0], L)
+    dy = min_image(pos[j, 1] - pos[i, 1], L)
+    return dx, dy, dx * dx + dy * dy
 
-    ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
-    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch.
+
+@nb.njit(cache=True)
+def energy_forces_smooth(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r):
+    """Harmonic disks (mu = 0): h = r - R_i - R_j; fills ``force``, leaves ``tau_r`` zero.
+
+    Same signature as ``energy_forces_rough`` so the minimiser takes either.
     """
     force[:] = 0.0
     tau_r[:] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r, h, fp, _ = overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2)
+        dx, dy, r2 = separation(i, j, pos, L)
+        R = rad[i] + rad[j]
+        if r2 >= R * R:
+            continue
+        r = math.sqrt(r2)
+        h = r - R
+        V += 0.5 * h * h
+        a = -h / r
+        force[j, 0] += a * dx
+        force[j, 1] += a * dy
+        force[i, 0] -= a * dx
+        force[i, 1] -= a * dy
+    return V
+
+
+@nb.njit(cache=True)
+def energy_forces_rough(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r):
+    """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
+
+    ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
+    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch;
+    pairs beyond r^2 = reach2 (R_i + R_j)^2 are skipped before any sqrt or atan2.
+    """
+    force[:] = 0.0
+    tau_r[:] = 0.0
+    V = 0.0
+    for k in range(npairs):
+        i, j = pairs[k, 0], pairs[k, 1]
+        dx, dy, r2 = separation(i, j, pos, L)
+        R = rad[i] + rad[j]
+        if r2 >= reach2 * R * R:
+            continue
+        r = math.sqrt(r2)
+        omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
+        f, fp, _ = kernel(omega, params)
+        h = r - R + R * f
         if h >= 0.0:
             continue
         V += 0.5 * h * h
         # F_j = -h dh/dx_j = -h (n - (R f'/r) t); F_i = -F_j
-        R = rad[i] + rad[j]
         a = -h / r
-        b = h * R * fp / (r * r)
+        b = h * R * fp / r2
         fx = a * dx - b * dy
         fy = a * dy + b * dx
         force[j, 0] += fx
         force[j, 1] += fy
         force[i, 0] -= fx
         force[i, 1] -= fy
-        if rough:
-            g = -h * fp
-            tau_r[i] += g
-            tau_r[j] += g
+        g = -h * fp
+        tau_r[i] += g
+        tau_r[j] += g
     return V
 
 
@@ -126,3 +165,8 @@ def contact_data(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough, o
         out[c, 6] = fp
         c += 1
     return c
+
+
+def energy_forces_for(surface):
+    """The energy-and-forces kernel for a surface: the harmonic one when mu = 0."""
+    return energy_forces_smooth if surface.smooth else energy_forces_rough

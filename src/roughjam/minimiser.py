@@ -41,7 +41,7 @@ class FireParams:
     tol: float = 1e-25
     max_iter: int = 1_000_000
     dt_start: float = 0.1
-    dt_max: float = 1.0
+    dt_max: float = 0.4
     dt_min: float = 1e-4
     n_delay: int = 5
     f_inc: float = 1.1
@@ -84,15 +84,11 @@ class FireResult:
 
 
 @nb.njit(cache=True)
-def _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r):
-    return kernels.energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2,
-                                 rough, force, tau_r)
-
-
-@nb.njit(cache=True)
-def fire_loop(pos, u, rad, L, kernel, params, rough, reach, skin, pairs, ref, vel,
+def fire_loop(energy_forces, pos, u, rad, L, kernel, params, reach, skin, pairs, ref, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, or a full pair list.
+
+    ``energy_forces`` is ``kernels.energy_forces_smooth`` or ``_rough``.
 
     ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
     and written, so a call interrupted by a full list resumes exactly.
@@ -105,7 +101,7 @@ def fire_loop(pos, u, rad, L, kernel, params, rough, reach, skin, pairs, ref, ve
     N = pos.shape[0]
     reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
-    V = _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r)
+    V = energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r)
     res = kernels.max_residual(force, tau_r)
     status = CONVERGED
     while res >= tol:
@@ -159,7 +155,7 @@ def fire_loop(pos, u, rad, L, kernel, params, rough, reach, skin, pairs, ref, ve
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = _forces(pos, u, rad, L, kernel, params, rough, reach2, pairs, npairs, force, tau_r)
+        V = energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r)
         res = kernels.max_residual(force, tau_r)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
@@ -195,6 +191,11 @@ class Workspace:
     def phi(self) -> float:
         return float(np.pi * np.sum(self.radii**2) / self.L**2)
 
+    @property
+    def min_box_length(self) -> float:
+        """Smallest side for which the minimum-image convention holds."""
+        return 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
+
     def set_box(self, L: float) -> None:
         """Rescale the box to side L, moving the centres affinely (angles unchanged)."""
         self.pos *= L / self.L
@@ -215,8 +216,9 @@ class Workspace:
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0
         while True:
-            status = fire_loop(self.pos, self.u, self.radii, self.L, surface.kernel,
-                               surface.params, not surface.smooth, self.reach, self.skin,
+            status = fire_loop(kernels.energy_forces_for(surface), self.pos, self.u,
+                               self.radii, self.L, surface.kernel, surface.params,
+                               self.reach, self.skin,
                                self.plist.pairs, self.plist.ref, self.vel, self.force,
                                self.tau_r, st, c)
             if status != LIST_FULL:

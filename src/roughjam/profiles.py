@@ -24,21 +24,24 @@ def tri(x, eps):
       [1/2 - eps, 1/2 + eps): (x - 1/2)^2/(2 eps) - 1/4 + eps/2
       [1/2 + eps, 1 - eps):   x - 3/4
       [1 - eps, 1):          -(x - 1)^2/(2 eps) + 1/4 - eps/2
-    Returns (Tri, Tri', Tri'').
+    Evaluated without branches through its symmetries Tri(x + 1/2) = -Tri(x)
+    and Tri(1/4 + w) = -Tri(1/4 - w): with t = x mod 1/2, w = 1/4 - t, a = |w|
+    and q = max(0, a - (1/4 - eps)),
+      Tri = s sign(w) (a - q^2 / (2 eps)),  Tri' = -s (1 - q/eps),
+      Tri'' = -s sign(w) [q > 0] / eps,      s = +1 on [0, 1/2), -1 on [1/2, 1).
+    Returns (Tri, Tri', Tri''); q = 0 (|Tri'| = 1) exactly on the linear pieces.
     """
-    x = x - math.floor(x)
-    c = 0.25 - 0.5 * eps
-    if x < eps:
-        return c - x * x / (2.0 * eps), -x / eps, -1.0 / eps
-    if x < 0.5 - eps:
-        return 0.25 - x, -1.0, 0.0
-    if x < 0.5 + eps:
-        d = x - 0.5
-        return d * d / (2.0 * eps) - c, d / eps, 1.0 / eps
-    if x < 1.0 - eps:
-        return x - 0.75, 1.0, 0.0
-    d = x - 1.0
-    return c - d * d / (2.0 * eps), -d / eps, -1.0 / eps
+    t = x - math.floor(x)
+    s = 1.0
+    if t >= 0.5:
+        s = -1.0
+        t -= 0.5
+    w = 0.25 - t
+    a = abs(w)
+    q = max(0.0, a - (0.25 - eps))
+    sw = s * math.copysign(1.0, w)
+    curved = 1.0 / eps if q > 0.0 else 0.0
+    return sw * (a - q * q / (2.0 * eps)), -s * (1.0 - q / eps), -sw * curved
 
 
 @nb.njit(cache=True, inline="always")

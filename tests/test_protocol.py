@@ -1,0 +1,98 @@
+"""Physics of the jamming protocol: known limits and the paper's counting bounds."""
+import numpy as np
+import pytest
+
+from roughjam import Surface, evaluate, smooth_disks
+from roughjam.analysis import analyse, find_rattlers
+from roughjam.protocol import JamParams, jam
+
+
+@pytest.fixture(scope="module")
+def frictionless():
+    return [jam(smooth_disks(), JamParams(N=128), seed=s) for s in range(5)]
+
+
+def test_frictionless_jams_are_isostatic(frictionless):
+    for p in frictionless:
+        assert p.jammed, p.reason
+        a = analyse(p.config, p.surface, rattler_threshold=3)
+        n_prime = p.params.N - a.measurements.n_rattlers
+        assert a.measurements.n_contacts == 2 * (n_prime - 1) + 1
+
+
+def test_frictionless_phi_J_in_known_range(frictionless):
+    phi = np.array([p.analysis.measurements.phi_J for p in frictionless])
+    assert np.all((phi > 0.82) & (phi < 0.86))      # 50:50, 1:1.4, N = 128
+    assert 0.83 < phi.mean() < 0.85
+
+
+def test_jam_is_deterministic():
+    a, b = (jam(smooth_disks(), JamParams(N=32), seed=7) for _ in range(2))
+    assert np.array_equal(a.config.positions, b.config.positions)
+    assert a.fire_iterations == b.fire_iterations
+
+
+def test_different_seeds_give_different_packings():
+    a, b = (jam(smooth_disks(), JamParams(N=32), seed=s) for s in (1, 2))
+    assert not np.array_equal(a.config.positions, b.config.positions)
+
+
+ROUGH = [(10, 0.5, 0.1), (10, 1.0, 0.01), (10000, 0.5, 0.1), (10000, 2.0, 0.1),
+         (10000, 1.0, 0.01), (10000, 1.0, 0.25)]
+
+
+@pytest.fixture(scope="module", params=ROUGH, ids=lambda p: "n=%s mu=%s eps=%s" % p)
+def rough(request):
+    n, mu, eps = request.param
+    return jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=32), seed=1)
+
+
+def test_rough_packing_is_in_the_window_and_at_force_balance(rough):
+    assert rough.jammed, rough.reason
+    e = evaluate(rough.config, rough.surface)
+    residual = np.sum(e.forces**2, axis=1) + (e.torques / rough.config.radii) ** 2
+    assert residual.max() < rough.fire.tol
+    assert rough.params.v_low < e.energy / rough.params.N < rough.params.v_high
+
+
+def test_rough_packing_obeys_counting_bounds(rough):
+    m = rough.analysis.measurements
+    n_prime = rough.params.N - m.n_rattlers
+    assert 2 * m.n_contacts - m.n_mobilised >= 3 * n_prime - 1     # force balance
+    assert m.z_J <= 6.0
+    if rough.surface.eps == 0.25:
+        assert m.n_m == 0.0
+
+
+def test_failed_jam_is_reported_not_a_packing():
+    from roughjam import FireParams
+    p = jam(smooth_disks(), JamParams(N=32), seed=0, fire=FireParams(max_iter=3))
+    assert p.status == "failed" and "FIRE" in p.reason and p.analysis is None
+    p = jam(smooth_disks(), JamParams(N=32, max_steps=10), seed=0)
+    assert p.status == "failed" and "max_steps" in p.reason
+
+
+def test_roughness_beyond_model_range_warns():
+    p = jam(Surface(n=10, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1), seed=0)
+    assert any("roughness amplitude" in w for w in p.warnings)
+    assert not jam(Surface(n=10000, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1)).warnings
+
+
+def test_too_small_box_fails_cleanly():
+    p = jam(Surface(n=10, mu=2.0, eps=0.1), JamParams(N=8), seed=0)
+    assert p.status == "failed" and "too small" in p.reason
+
+
+def test_rattlers_are_removed_iteratively():
+    # chain 0-1-2-3 plus a triangle 4-5-6 with 3 attached to 4
+    i = np.array([0, 1, 2, 4, 5, 4, 3])
+    j = np.array([1, 2, 3, 5, 6, 6, 4])
+    assert find_rattlers(7, i, j, 2).tolist() == [True] * 4 + [False] * 3
+    assert find_rattlers(7, i, j, 3).all()
+
+
+@pytest.mark.parametrize("kw", [dict(N=1), dict(phi_start=1.2), dict(dphi=-1e-4),
+                                dict(v_high=1e-17), dict(radius_small=0.0), dict(N=12.5)])
+def test_invalid_protocol_parameters_rejected(kw):
+    with pytest.raises(ValueError, match="must be"):
+        JamParams(**kw)
