@@ -17,17 +17,17 @@ SURFACES = {"frictionless": rj.smooth_disks(), "rough n=1e4 mu=1 eps=0.1":
 
 
 @nb.njit
-def repeat(n, ef, pos, u, rad, L, pairs, count, kernel, params, reach2, force, tau_r):
+def repeat(n, pos, u, rad, L, pairs, count, params, reach2, rough, force, tau_r):
     V = 0.0
     for _ in range(n):
-        V += ef(pos, u, rad, L, pairs, count, kernel, params, reach2, force, tau_r)
+        V += kernels.energy_forces(pos, u, rad, L, pairs, count, params, reach2, rough, force,
+                                   tau_r)
     return V
 
 
 def per_eval(ws, s):
-    ef = kernels.energy_forces_for(s)
-    args = (ef, ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.count, s.kernel,
-            s.params, ws.reach**2, ws.force, ws.tau_r)
+    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.count, s.params,
+            ws.reach**2, not s.smooth, ws.force, ws.tau_r)
     repeat(1, *args)
     n = max(10, 3_000_000 // ws.radii.size)
     t = time.perf_counter()

@@ -49,7 +49,7 @@ def test_total_force_vanishes(config):
 
 
 def pair_h(pos, u, rad, L, s, i=0, j=1):
-    _, _, _, h, _, _ = overlap(i, j, pos, u, rad, L, s.kernel, s.params, True, 1e9)
+    _, _, _, h, _, _ = overlap(i, j, pos, u, rad, L, s.params, True, 1e9)
     return h
 
 

@@ -77,7 +77,7 @@ def test_cli_text_summary_shows_roughness_warning(capsys):
 def test_cli_bad_parameters_exit_2_without_file(args, word, tmp_path):
     out = tmp_path / "p.h5"
     extra = [] if "-o" in args else ["-o", str(out)]
-    r = subprocess.run([sys.executable, "-m", "roughjam.cli", "jam", *args, *extra],
+    r = subprocess.run([sys.executable, "-m", "roughjam", "jam", *args, *extra],
                        capture_output=True, text=True)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()

@@ -44,7 +44,10 @@ def build_parser() -> Parser:
     parser = Parser(prog="roughjam", description="Jamming of rough disks (Ikeda et al. 2020).")
     parser.add_argument("--version", action="version", version=f"roughjam {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    _jam_parser(sub)
+    _jam_parser(sub).set_defaults(run=run_jam)
+    from . import plots, sweep
+    sweep.add_parser(sub)
+    plots.add_parser(sub)
     return parser
 
 
@@ -131,14 +134,10 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return run_jam(args)
+        return args.run(args)
     except UsageError as e:
         print(f"roughjam: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("roughjam: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -17,12 +17,18 @@ tau_i = -h R_i f'(omega).  Along n and t the contact force on j has the
 components f_n = -h and f_t = h R f'(omega) / r, hence
 |f_t / f_n| = R |f'(omega)| / r (paper).  With mu = 0 the angular part is
 skipped and h = r - R exactly: harmonic disks.
+
+The profile is the paper's triangle wave (``profiles.triangle_kernel``, called
+by name so that every kernel is compiled once and cached); another profile
+adds its kernel and a branch on a profile id here.
 """
 from __future__ import annotations
 
 import math
 
 import numba as nb
+
+from .profiles import triangle_kernel
 
 
 @nb.njit(cache=True, inline="always")
@@ -36,7 +42,7 @@ def min_image(d, L):
 
 
 @nb.njit(cache=True, inline="always")
-def overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2):
+def overlap(i, j, pos, u, rad, L, params, rough, reach2):
     """(dx, dy, r, h, f'(omega), omega) of a pair, or h = +inf when it cannot touch.
 
     A pair interacts only for r < (R_i + R_j)(1 + max f); ``reach2`` is
@@ -53,7 +59,7 @@ def overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2):
     if not rough:
         return dx, dy, r, r - R, 0.0, 0.0
     omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
-    f, fp, _ = kernel(omega, params)
+    f, fp, _ = triangle_kernel(omega, params)
     return dx, dy, r, r - R + R * f, fp, omega
 
 
@@ -66,10 +72,9 @@ def separation(i, j, pos, L):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r):
+def energy_forces_smooth(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r):
     """Harmonic disks (mu = 0): h = r - R_i - R_j; fills ``force``, leaves ``tau_r`` zero.
 
-    Same signature as ``energy_forces_rough`` so the minimiser takes either.
     """
     force[:] = 0.0
     tau_r[:] = 0.0
@@ -92,7 +97,7 @@ def energy_forces_smooth(pos, u, rad, L, pairs, npairs, kernel, params, reach2, 
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r):
+def energy_forces_rough(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
@@ -110,7 +115,7 @@ def energy_forces_rough(pos, u, rad, L, pairs, npairs, kernel, params, reach2, f
             continue
         r = math.sqrt(r2)
         omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
-        f, fp, _ = kernel(omega, params)
+        f, fp, _ = triangle_kernel(omega, params)
         h = r - R + R * f
         if h >= 0.0:
             continue
@@ -142,7 +147,7 @@ def max_residual(force, tau_r):
 
 
 @nb.njit(cache=True)
-def contact_data(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough, out):
+def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
     """Every overlapping pair (h < 0) of the list, written to ``out``.
 
     Columns of ``out[c]``: i, j, h, omega, f_n, f_t, f'(omega).  Returns the
@@ -152,7 +157,7 @@ def contact_data(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough, o
     c = 0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r, h, fp, omega = overlap(i, j, pos, u, rad, L, kernel, params, rough, reach2)
+        dx, dy, r, h, fp, omega = overlap(i, j, pos, u, rad, L, params, rough, reach2)
         if h >= 0.0:
             continue
         R = rad[i] + rad[j]
@@ -167,6 +172,10 @@ def contact_data(pos, u, rad, L, pairs, npairs, kernel, params, reach2, rough, o
     return c
 
 
-def energy_forces_for(surface):
-    """The energy-and-forces kernel for a surface: the harmonic one when mu = 0."""
-    return energy_forces_smooth if surface.smooth else energy_forces_rough
+
+@nb.njit(cache=True)
+def energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r):
+    """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
+    if rough:
+        return energy_forces_rough(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r)
+    return energy_forces_smooth(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r)

@@ -84,11 +84,9 @@ class FireResult:
 
 
 @nb.njit(cache=True)
-def fire_loop(energy_forces, pos, u, rad, L, kernel, params, reach, skin, pairs, ref, vel,
+def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, ref, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, or a full pair list.
-
-    ``energy_forces`` is ``kernels.energy_forces_smooth`` or ``_rough``.
 
     ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
     and written, so a call interrupted by a full list resumes exactly.
@@ -101,7 +99,7 @@ def fire_loop(energy_forces, pos, u, rad, L, kernel, params, reach, skin, pairs,
     N = pos.shape[0]
     reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
-    V = energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r)
+    V = kernels.energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r)
     res = kernels.max_residual(force, tau_r)
     status = CONVERGED
     while res >= tol:
@@ -155,7 +153,7 @@ def fire_loop(energy_forces, pos, u, rad, L, kernel, params, reach, skin, pairs,
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = energy_forces(pos, u, rad, L, pairs, npairs, kernel, params, reach2, force, tau_r)
+        V = kernels.energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r)
         res = kernels.max_residual(force, tau_r)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
@@ -216,9 +214,8 @@ class Workspace:
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0
         while True:
-            status = fire_loop(kernels.energy_forces_for(surface), self.pos, self.u,
-                               self.radii, self.L, surface.kernel, surface.params,
-                               self.reach, self.skin,
+            status = fire_loop(self.pos, self.u, self.radii, self.L, surface.params,
+                               not surface.smooth, self.reach, self.skin,
                                self.plist.pairs, self.plist.ref, self.vel, self.force,
                                self.tau_r, st, c)
             if status != LIST_FULL:

@@ -126,9 +126,9 @@ def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     pos, plist, reach = _pair_list(config, surface)
     force = np.zeros((config.N, 2))
     tau_r = np.zeros(config.N)
-    V = kernels.energy_forces_for(surface)(
-        pos, config.angles, config.radii, config.box_length, plist.pairs, plist.count,
-        surface.kernel, surface.params, reach**2, force, tau_r)
+    V = kernels.energy_forces(pos, config.angles, config.radii, config.box_length, plist.pairs,
+                              plist.count, surface.params, reach**2, not surface.smooth, force,
+                              tau_r)
     return Evaluation(float(V), force, tau_r * config.radii)
 
 
@@ -137,8 +137,8 @@ def contacts(config: Configuration, surface: Surface) -> Contacts:
     pos, plist, reach = _pair_list(config, surface)
     out = np.zeros((plist.count, 7))
     c = kernels.contact_data(pos, config.angles, config.radii, config.box_length,
-                             plist.pairs, plist.count, surface.kernel, surface.params,
-                             reach**2, not surface.smooth, out)
+                             plist.pairs, plist.count, surface.params, reach**2,
+                             not surface.smooth, out)
     out = out[:c]
     fp = out[:, 6]
     mobilised = (np.abs(fp) >= surface.mu) if not surface.smooth else np.zeros(c, bool)

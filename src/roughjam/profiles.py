@@ -1,7 +1,8 @@
 """Roughness profiles f(theta): the periodic surface modulation of a particle.
 
-A profile is a frozen dataclass holding its parameters plus a compiled kernel
-``kernel(omega, params) -> (f, f', f'')`` that the pair kernels call.  Every
+A profile is a frozen dataclass holding its parameters (``params``, float64)
+and a compiled kernel ``(omega, params) -> (f, f', f'')`` that the pair kernels
+call.  Every
 profile has period pi in theta (so that h_ij = h_ji) and is bounded by
 ``max_f``, which sets the interaction range of a pair (see ``neighbours``).
 """
@@ -86,8 +87,6 @@ class TriangleSurface:
         object.__setattr__(self, "n", int(self.n))
         object.__setattr__(self, "mu", float(self.mu))
         object.__setattr__(self, "eps", float(self.eps))
-
-    kernel = staticmethod(triangle_kernel)
 
     @property
     def params(self) -> np.ndarray:

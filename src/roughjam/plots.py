@@ -1,0 +1,302 @@
+"""Figures 2-6 of the paper, drawn from a sweep's results folder.
+
+The folder holds ``results.csv`` (one row per jam) and the packing files that its
+``file`` column names (relative to the folder).  Only jammed rows count; every
+point is the mean over seeds with its standard error as the error bar.
+
+    fig2  the profile f(theta) (no simulation)
+    fig3  z_J(mu), phi_J(mu) at eps = 0.1, one curve per n
+    fig4  z_J(mu), phi_J(mu) at n = 10^4, one curve per eps, with the theory line
+          z_J = 4 - CDF_inf(mu) (paper Eq. 11; CDF_inf from mu = 4, eps = 0.01)
+    fig5  CDFs of |f_t/(mu f_n)| at n = 10^4 for eps = 0.25, 0.1, 0.01, and of
+          |f_t/f_n| at eps = 0.01, one curve per mu
+    fig6  n_m against z_J at n = 10^4, one marker set per eps, with n_m = z_J - 3
+
+A figure whose data are missing is not drawn; a message says which sweep points
+it needs.  Points at mu = 0 do not appear on the log mu axes.  Figures are
+``matplotlib.figure.Figure`` objects (no pyplot state), saved with Agg (PNG)
+and the PDF backend.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+from matplotlib import colormaps
+from matplotlib.figure import Figure
+
+from .model import Surface
+
+N_ROUGH = 10000             # n of Figs. 4-6
+EPS_FIG3 = 0.1
+EPS_FIG5 = (0.25, 0.1, 0.01)
+THEORY_MU, THEORY_EPS = 4.0, 0.01
+MARKERS = "osD^vp<>h*"
+
+
+# ---------------------------------------------------------------- data
+
+
+def load_results(results_dir: str | os.PathLike) -> pd.DataFrame:
+    """The jammed rows of ``results_dir/results.csv``."""
+    df = pd.read_csv(Path(results_dir) / "results.csv")
+    return df[df["status"] == "jammed"].reset_index(drop=True)
+
+
+def select(df: pd.DataFrame, **values) -> pd.DataFrame:
+    """Rows whose columns equal ``values`` (floats compared with np.isclose)."""
+    keep = np.ones(len(df), dtype=bool)
+    for column, value in values.items():
+        keep &= np.isclose(df[column].to_numpy(dtype=float), value, rtol=1e-9, atol=0.0)
+    return df[keep]
+
+
+def point_means(rows: pd.DataFrame, keys: list[str],
+                columns=("z_J", "phi_J", "n_m")) -> pd.DataFrame:
+    """Mean and standard error over seeds per parameter point (columns c and c_err)."""
+    g = rows.groupby(keys)[list(columns)]
+    return g.mean().join(g.sem().fillna(0.0).add_suffix("_err")).reset_index()
+
+
+def force_ratios(results_dir: str | os.PathLike, rows: pd.DataFrame) -> np.ndarray:
+    """|f_t/f_n| over the contacts between non-rattlers of the packings in ``rows``."""
+    parts = [np.empty(0)]
+    for name in rows["file"]:
+        with h5py.File(Path(results_dir) / name, "r") as f:
+            rattler = f["rattler"][()]
+            c = {k: f["contacts"][k][()] for k in ("i", "j", "f_n", "f_t")}
+        kept = ~(rattler[c["i"]] | rattler[c["j"]])
+        parts.append(np.abs(c["f_t"][kept] / c["f_n"][kept]))
+    return np.concatenate(parts)
+
+
+def missing_files(results_dir: str | os.PathLike, rows: pd.DataFrame) -> list[str]:
+    """The packing files named in ``rows`` that are not in the folder."""
+    return [str(n) for n in rows["file"]
+            if not isinstance(n, str) or not (Path(results_dir) / n).is_file()]
+
+
+def _not_found(files: list[str]) -> str:
+    return f"{len(files)} packing file(s) listed in results.csv not found, e.g. {files[0]}"
+
+
+def ecdf(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Empirical CDF: sorted values x and the fraction of values <= x."""
+    x = np.sort(values)
+    return x, np.arange(1, x.size + 1) / x.size
+
+
+# ---------------------------------------------------------------- drawing helpers
+
+
+def _errorbars(ax, x, y, label, marker, **kw):
+    """Markers joined by thin lines, with error bars (xerr=, yerr= in ``kw``)."""
+    ax.errorbar(x, y, marker=marker, ms=4, capsize=2, lw=1, label=label, **kw)
+
+
+def _vs_mu(axes, means: pd.DataFrame, by: str, label) -> None:
+    """z_J(mu) on axes[0] and phi_J(mu) on axes[1], one curve per value of ``by``."""
+    means = means[means["mu"] > 0]
+    for k, (value, sub) in enumerate(means.groupby(by)):
+        sub = sub.sort_values("mu")
+        for ax, col in zip(axes, ("z_J", "phi_J")):
+            _errorbars(ax, sub["mu"], sub[col], label(value), MARKERS[k % len(MARKERS)],
+                       yerr=sub[f"{col}_err"])
+    for ax, ylabel, tag in zip(axes, (r"$z_J$", r"$\varphi_J$"), "ab"):
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\mu$")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"({tag})", loc="left")
+        ax.legend(fontsize="small")
+
+
+def _cdf_panel(ax, curves: dict[float, np.ndarray], colours: dict, xlabel: str,
+               title: str) -> None:
+    """One CDF per mu (``curves`` maps mu to its force ratios, ``colours`` mu to a colour)."""
+    for mu, values in sorted(curves.items()):
+        x, y = ecdf(values)
+        ax.step(x, y, where="post", color=colours[mu], lw=1.2, label=rf"$\mu = {mu:g}$")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("CDF")
+    ax.set_ylim(0, 1.02)
+    ax.set_title(title, loc="left", fontsize="medium")
+    ax.legend(fontsize="small")
+
+
+def _pi_ticks(ax) -> None:
+    ax.set_xticks(np.pi * np.array([0, 0.25, 0.5, 0.75, 1]),
+                  ["0", r"$\pi/4$", r"$\pi/2$", r"$3\pi/4$", r"$\pi$"])
+    ax.set_xlabel(r"$\theta$")
+
+
+def save(fig: Figure, out_dir: str | os.PathLike, name: str) -> list[Path]:
+    """Write ``name.png`` and ``name.pdf`` to ``out_dir``."""
+    paths = [Path(out_dir) / f"{name}.{ext}" for ext in ("png", "pdf")]
+    for path in paths:
+        fig.savefig(path, dpi=150)
+    return paths
+
+
+# ---------------------------------------------------------------- figures
+
+
+def figure2() -> Figure:
+    """(a) f(theta)/mu at eps = 0.1 for n = 2, 4, 8; (b) f(theta) at n = 2, mu = 1."""
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    theta = np.linspace(0, np.pi, 1001)
+    for n in (2, 4, 8):
+        a.plot(theta, Surface(n=n, mu=1.0, eps=0.1).f(theta)[0], label=f"$n = {n}$")
+    for eps in (0.25, 0.1, 0.01):
+        b.plot(theta, Surface(n=2, mu=1.0, eps=eps).f(theta)[0], label=rf"$\varepsilon = {eps:g}$")
+    a.set_ylabel(r"$f(\theta)/\mu$")
+    a.set_title(r"(a) $\varepsilon = 0.1$", loc="left", fontsize="medium")
+    b.set_ylabel(r"$f(\theta)$")
+    b.set_title(r"(b) $n = 2$, $\mu = 1$", loc="left", fontsize="medium")
+    for ax in (a, b):
+        _pi_ticks(ax)
+        ax.legend(fontsize="small")
+    return fig
+
+
+def figure3(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
+    """z_J(mu) and phi_J(mu) at eps = 0.1, one curve per n."""
+    rows = select(df, eps=EPS_FIG3)
+    if rows.empty:
+        return None, [f"fig3: needs eps={EPS_FIG3:g} at several mu and n (found none)"]
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    _vs_mu(fig.subplots(1, 2), point_means(rows, ["n", "mu"]), "n", lambda n: f"$n = {n:g}$")
+    fig.suptitle(rf"$\varepsilon = {EPS_FIG3:g}$", fontsize="medium")
+    return fig, []
+
+
+def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
+    """z_J(mu) and phi_J(mu) at n = 10^4 per eps, with z_J = 4 - CDF_inf(mu)."""
+    rows = select(df, n=N_ROUGH)
+    if rows.empty:
+        return None, [f"fig4: needs n={N_ROUGH} at several eps (found none)"]
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    axes = fig.subplots(1, 2)
+    _vs_mu(axes, point_means(rows, ["eps", "mu"]), "eps", lambda e: rf"$\varepsilon = {e:g}$")
+    theory = select(rows, mu=THEORY_MU, eps=THEORY_EPS)
+    lost = missing_files(results_dir, theory)
+    ratios = force_ratios(results_dir, theory) if not lost else np.empty(0)
+    if ratios.size == 0:
+        why = _not_found(lost) if lost else "found none"
+        return fig, [f"fig4: the theory line needs n={N_ROUGH}, mu={THEORY_MU:g}, "
+                     f"eps={THEORY_EPS:g} ({why}); drawn without it"]
+    x = np.sort(ratios)
+    mu = rows["mu"][rows["mu"] > 0]
+    grid = np.geomspace(mu.min(), mu.max(), 400)
+    z = 4.0 - np.searchsorted(x, grid, side="right") / x.size
+    axes[0].plot(grid, z, "k--", lw=1, label=r"$4 - \mathrm{CDF}_\infty(\mu)$")
+    axes[0].legend(fontsize="small")
+    return fig, []
+
+
+def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
+    """CDFs of |f_t/(mu f_n)| for eps = 0.25, 0.1, 0.01 and of |f_t/f_n| at eps = 0.01."""
+    rows = select(df, n=N_ROUGH)
+    rows = rows[rows["mu"] > 0]
+    lost = missing_files(results_dir, rows)
+    messages = [f"fig5: {_not_found(lost)}, skipped"] if lost else []
+    rows = rows[~rows["file"].astype(str).isin(lost)]
+    curves = {eps: {mu: force_ratios(results_dir, sub)
+                    for mu, sub in select(rows, eps=eps).groupby("mu")} for eps in EPS_FIG5}
+    if not any(curves.values()):
+        eps = ", ".join(f"{e:g}" for e in EPS_FIG5)
+        return None, messages + [f"fig5: needs n={N_ROUGH} at eps={eps} with several mu "
+                                 "(found none)"]
+    fig = Figure(figsize=(14, 3.4), layout="constrained")
+    axes = fig.subplots(1, 4)
+    mus = sorted(rows["mu"].unique())
+    colours = dict(zip(mus, colormaps["viridis"](np.linspace(0, 0.9, len(mus)))))
+    panels = [(eps, {mu: r / mu for mu, r in curves[eps].items()}, r"$|f_t/(\mu f_n)|$")
+              for eps in EPS_FIG5] + [(EPS_FIG5[-1], curves[EPS_FIG5[-1]], r"$|f_t/f_n|$")]
+    for ax, tag, (eps, data, xlabel) in zip(axes, "abcd", panels):
+        title = rf"({tag}) $n = 10^4$, $\varepsilon = {eps:g}$"
+        if data:
+            _cdf_panel(ax, data, colours, xlabel, title)
+        else:
+            ax.set_title(title, loc="left", fontsize="medium")
+            ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
+            messages.append(f"fig5: panel ({tag}) needs n={N_ROUGH}, eps={eps:g} at several mu "
+                            "(found none)")
+    axes[3].set_xscale("log")
+    return fig, messages
+
+
+def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
+    """n_m against z_J at n = 10^4, one marker set per eps, with n_m = z_J - 3."""
+    rows = select(df, n=N_ROUGH)
+    if rows.empty:
+        return None, [f"fig6: needs n={N_ROUGH} at several mu and eps (found none)"]
+    fig = Figure(figsize=(4.5, 3.6), layout="constrained")
+    ax = fig.subplots()
+    means = point_means(rows, ["eps", "mu"])
+    for k, (eps, sub) in enumerate(means.groupby("eps")):
+        _errorbars(ax, sub["z_J"], sub["n_m"], rf"$\varepsilon = {eps:g}$",
+                   MARKERS[k % len(MARKERS)], xerr=sub["z_J_err"], yerr=sub["n_m_err"], ls="none")
+    z = np.linspace(min(3.0, means["z_J"].min()), max(4.0, means["z_J"].max()), 2)
+    ax.plot(z, z - 3, "k-", lw=1, label=r"$n_m = z_J - 3$")
+    ax.set_xlabel(r"$z_J$")
+    ax.set_ylabel(r"$n_m$")
+    ax.set_title(r"$n = 10^4$", fontsize="medium")
+    ax.legend(fontsize="small")
+    return fig, []
+
+
+def write_figures(results_dir: str | os.PathLike,
+                  out_dir: str | os.PathLike) -> tuple[list[Path], list[str]]:
+    """Draw every figure that has data; return the files written and the messages."""
+    df = load_results(results_dir)
+    drawn = [("fig2", (figure2(), [])), ("fig3", figure3(df)),
+             ("fig4", figure4(df, results_dir)), ("fig5", figure5(df, results_dir)),
+             ("fig6", figure6(df))]
+    files, messages = [], []
+    for name, (fig, notes) in drawn:
+        messages += notes
+        if fig is not None:
+            files += save(fig, out_dir, name)
+    return files, messages
+
+
+def make_figures(results_dir: str | os.PathLike, out_dir: str | os.PathLike) -> list[str]:
+    """Write fig2..fig6 (PNG and PDF) to ``out_dir``; return the missing-data messages."""
+    return write_figures(results_dir, out_dir)[1]
+
+
+# ---------------------------------------------------------------- command line
+
+
+def add_parser(sub):
+    """Add ``roughjam figures RESULTS_FOLDER -o FIGURES_FOLDER`` to argparse subparsers."""
+    p = sub.add_parser("figures", help="draw the paper's Figs. 2-6 from a results folder")
+    p.add_argument("results", type=Path, metavar="RESULTS_FOLDER",
+                   help="folder with results.csv and the packing files")
+    p.add_argument("-o", "--output", type=Path, metavar="FIGURES_FOLDER",
+                   help="folder for fig2..fig6 .png/.pdf (default RESULTS_FOLDER/figures)")
+    p.set_defaults(run=run_figures)
+    return p
+
+
+def run_figures(args) -> int:
+    """Check the folders, write the figures, print the files and the messages."""
+    from .cli import UsageError
+
+    results = args.results
+    if not results.is_dir():
+        raise UsageError(f"results folder {results} does not exist")
+    if not (results / "results.csv").is_file():
+        raise UsageError(f"results folder {results} has no results.csv")
+    out = args.output if args.output is not None else results / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--output must be a folder ({out} is a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    files, messages = write_figures(results, out)
+    for line in [str(f) for f in files] + messages:
+        print(line)
+    return 0

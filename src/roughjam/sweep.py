@@ -1,0 +1,317 @@
+"""Parameter sweeps: a TOML file, Dask's distributed scheduler, a resumable store.
+
+A sweep file holds
+
+    output  = "results/quick"     # folder of the results store
+    samples = 5                   # seeds 0 .. samples - 1 per parameter point
+    [[grid]]                      # one or more grids; their points are united
+    n   = [10, 100]               # each of n, mu, eps, N: a value or a list
+    mu  = [0.1, 1.0]
+    eps = 0.1
+    N   = 128
+    radius_small = 0.5            # optional, as in JamParams
+    radius_large = 0.7
+    max_f = 0.1                   # optional: drop points whose roughness amplitude exceeds it
+    [protocol]                    # optional overrides of the other JamParams fields
+    dphi = 1e-4
+
+The store: ``packings/<point>_seed<k>.h5`` (one atomic file per jam, failed jams
+included with their reason), ``results.csv`` (one row per file) and
+``aggregate.csv`` (mean and standard error over the jammed seeds of each point).
+A jam is finished exactly when its file exists, so a killed sweep restarted with
+the same command runs only what is missing, and the tables are rebuilt from the
+files: nothing is lost or counted twice.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import sys
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+
+from .model import Surface
+from .protocol import JamParams
+
+GRID_KEYS = {"n", "mu", "eps", "N", "radius_small", "radius_large", "max_f"}
+LIST_KEYS = ("n", "mu", "eps", "N")
+PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - {"N", "radius_small", "radius_large"}
+TOP_KEYS = {"output", "samples", "grid", "protocol"}
+POINT_KEYS = ["n", "mu", "eps", "N", "radius_small", "radius_large"]
+COLUMNS = POINT_KEYS + ["seed", "status", "reason", "phi_J", "z_J", "n_m", "n_rattlers",
+                        "n_contacts", "n_mobilised", "pressure", "energy_per_particle",
+                        "max_residual", "fire_iterations", "steps", "flips", "wall_time",
+                        "file"]
+OBSERVABLES = ["phi_J", "z_J", "n_m", "n_rattlers", "pressure"]
+
+
+class SweepError(ValueError):
+    """An invalid sweep file: one line naming the key."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One parameter point: a surface and the protocol's size and radii."""
+
+    n: int
+    mu: float
+    eps: float
+    N: int
+    radius_small: float
+    radius_large: float
+
+    @property
+    def name(self) -> str:
+        return (f"n{self.n}_mu{self.mu:g}_eps{self.eps:g}_N{self.N}"
+                f"_rs{self.radius_small:g}_rl{self.radius_large:g}")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: its points, seeds, protocol overrides and output folder."""
+
+    points: tuple
+    samples: int
+    protocol: dict
+    output: Path
+
+    def surface(self, p: Point) -> Surface:
+        return Surface(n=p.n, mu=p.mu, eps=p.eps)
+
+    def params(self, p: Point) -> JamParams:
+        return JamParams(N=p.N, radius_small=p.radius_small, radius_large=p.radius_large,
+                         **self.protocol)
+
+    def path(self, p: Point, seed: int) -> Path:
+        return self.output / "packings" / f"{p.name}_seed{seed}.h5"
+
+    def jobs(self):
+        return [(p, s) for p in self.points for s in range(self.samples)]
+
+    def pending(self):
+        return [(p, s) for p, s in self.jobs() if not self.path(p, s).exists()]
+
+
+def _number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _values(key, where, v):
+    vals = v if isinstance(v, list) else [v]
+    integer = key in ("n", "N")
+    ok = all(isinstance(x, int) and not isinstance(x, bool) if integer else _number(x) for x in vals)
+    if not vals or not ok:
+        kind = "an integer" if integer else "a number"
+        raise SweepError(f"{where}.{key} must be {kind} or a non-empty list of them (got {v!r})")
+    return vals
+
+
+def _grid_points(g, where):
+    unknown = set(g) - GRID_KEYS
+    if unknown:
+        raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} "
+                         f"(allowed: {', '.join(sorted(GRID_KEYS))})")
+    missing = [k for k in LIST_KEYS if k not in g]
+    if missing:
+        raise SweepError(f"{where}.{missing[0]} is required")
+    lists = [_values(k, where, g[k]) for k in LIST_KEYS]
+    radii = {}
+    for k, default in (("radius_small", 0.5), ("radius_large", 0.7), ("max_f", math.inf)):
+        radii[k] = g.get(k, default)
+        if not _number(radii[k]):
+            raise SweepError(f"{where}.{k} must be a number (got {radii[k]!r})")
+    points = []
+    for n, mu, eps, N in itertools.product(*lists):
+        p = Point(n, float(mu), float(eps), N, float(radii["radius_small"]),
+                  float(radii["radius_large"]))
+        try:
+            surface = Surface(n=n, mu=mu, eps=eps)
+            JamParams(N=N, radius_small=p.radius_small, radius_large=p.radius_large)
+        except ValueError as e:
+            raise SweepError(f"{where}: {e}") from None
+        if surface.max_f <= radii["max_f"]:
+            points.append(p)
+    return points
+
+
+def _output(v, base: Path) -> Path:
+    if not isinstance(v, str) or not v:
+        raise SweepError(f"output must be a folder path string (got {v!r})")
+    out = (base / v).resolve()
+    try:
+        (out / "packings").mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SweepError(f"output folder {out} cannot be created ({e.strerror})") from None
+    if not os.access(out / "packings", os.W_OK):
+        raise SweepError(f"output folder {out} is not writable")
+    return out
+
+
+def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
+    """Read and fully validate a sweep file; raise SweepError naming the bad key."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except OSError as e:
+        raise SweepError(f"sweep file {path} cannot be read ({e.strerror})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"sweep file {path} is not valid TOML ({e})") from None
+    unknown = set(doc) - TOP_KEYS
+    if unknown:
+        raise SweepError(f"unknown key {sorted(unknown)[0]} (allowed: {', '.join(sorted(TOP_KEYS))})")
+    samples = doc.get("samples")
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
+        raise SweepError(f"samples must be an integer >= 1 (got {samples!r})")
+    grids = doc.get("grid")
+    if isinstance(grids, dict):
+        grids = [grids]
+    if not isinstance(grids, list) or not grids or not all(isinstance(g, dict) for g in grids):
+        raise SweepError("grid must be one or more [[grid]] tables")
+    protocol = doc.get("protocol", {})
+    if not isinstance(protocol, dict):
+        raise SweepError("protocol must be a table")
+    unknown = set(protocol) - PROTOCOL_KEYS
+    if unknown:
+        raise SweepError(f"unknown key protocol.{sorted(unknown)[0]} "
+                         f"(allowed: {', '.join(sorted(PROTOCOL_KEYS))})")
+    try:
+        JamParams(**protocol)
+    except (ValueError, TypeError) as e:
+        raise SweepError(f"protocol: {e}") from None
+    points = []
+    for k, g in enumerate(grids):
+        points += [p for p in _grid_points(g, f"grid[{k}]") if p not in points]
+    if not points:
+        raise SweepError("grid has no parameter point (all dropped by max_f?)")
+    if "output" not in doc:
+        raise SweepError("output is required")
+    output = _output(doc["output"], path.parent) if create else Path(doc["output"])
+    return Sweep(tuple(points), samples, protocol, output)
+
+
+def run_one(sweep: Sweep, point: Point, seed: int) -> dict:
+    """Jam one (point, seed) and store its file; runs on a Dask worker."""
+    from .protocol import jam
+    from .storage import save_packing
+
+    packing = jam(sweep.surface(point), sweep.params(point), seed)
+    save_packing(sweep.path(point, seed), packing)
+    return packing.summary()
+
+
+def read_row(path: Path, root: Path) -> dict:
+    """One results row from a packing file's attributes."""
+    with h5py.File(path, "r") as f:
+        a = f.attrs
+        row = {k: (a[k].item() if isinstance(a[k], np.generic) else a[k])
+               for k in COLUMNS if k in a}
+    row["file"] = str(path.relative_to(root))
+    return row
+
+
+def collect(sweep: Sweep) -> pd.DataFrame:
+    """Rebuild results.csv and aggregate.csv from the files (atomically); return the rows."""
+    rows = [read_row(sweep.path(p, s), sweep.output) for p, s in sweep.jobs()
+            if sweep.path(p, s).exists()]
+    table = pd.DataFrame(rows, columns=COLUMNS)
+    _write_csv(table, sweep.output / "results.csv")
+    _write_csv(aggregate(table), sweep.output / "aggregate.csv")
+    return table
+
+
+def aggregate(table: pd.DataFrame) -> pd.DataFrame:
+    """Mean and standard error over jammed seeds of each parameter point."""
+    jammed = table[table.status == "jammed"]
+    g = jammed.groupby(POINT_KEYS)[OBSERVABLES]
+    out = g.mean().add_suffix("_mean").join(g.sem(ddof=1).add_suffix("_sem"))
+    counts = table.groupby(POINT_KEYS).status.agg(
+        jammed=lambda s: int((s == "jammed").sum()), failed=lambda s: int((s != "jammed").sum()))
+    return counts.join(out).reset_index()
+
+
+def _write_csv(df: pd.DataFrame, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.part")
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None) -> dict:
+    """Run every pending jam on Dask; return counts of jams done, failed, raised, skipped.
+
+    A jam that raises (a bug, not a failed jam) writes no file, so it runs again
+    on the next invocation.
+    """
+    from dask.distributed import Client, LocalCluster, as_completed
+    from tqdm import tqdm
+
+    todo = sweep.pending()
+    counts = dict(done=0, failed=0, errors=0, remaining=len(todo),
+                  skipped=len(sweep.jobs()) - len(todo))
+    if not todo:
+        collect(sweep)
+        return counts
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+    client = Client(scheduler or cluster)
+    futures = [client.submit(run_one, sweep, p, s, pure=False, key=f"jam-{p.name}-seed{s}")
+               for p, s in todo]
+    bar = tqdm(total=len(todo), unit="jam", file=sys.stderr, disable=None, dynamic_ncols=True)
+    try:
+        for fut in as_completed(futures):
+            if fut.status == "error":
+                counts["errors"] += 1
+                bar.write(f"roughjam sweep: {fut.key} raised {fut.exception()!r}", file=sys.stderr)
+            else:
+                counts["done" if fut.result()["status"] == "jammed" else "failed"] += 1
+            counts["remaining"] -= 1
+            bar.set_postfix(done=counts["done"], failed=counts["failed"] + counts["errors"],
+                            refresh=False)
+            bar.update()
+    finally:
+        bar.close()
+        for fut in futures:
+            fut.cancel()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        collect(sweep)
+    return counts
+
+
+def add_parser(sub) -> None:
+    """The ``roughjam sweep`` subcommand."""
+    p = sub.add_parser("sweep", help="run a TOML sweep file on Dask (resumable)")
+    p.add_argument("file", type=Path, help="sweep file (TOML)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
+                                       "cluster with one worker process per core)")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster")
+    p.set_defaults(run=run_sweep)
+
+
+def run_sweep(args) -> int:
+    from .cli import UsageError
+
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be an integer >= 1 (got {args.workers})")
+    try:
+        sweep = load_sweep(args.file)
+    except SweepError as e:
+        raise UsageError(f"{args.file}: {e}") from None
+    try:
+        counts = execute(sweep, args.scheduler, args.workers)
+    except KeyboardInterrupt:
+        print(f"roughjam sweep: interrupted; finished jams are kept in {sweep.output}, "
+              "run the same command to continue", file=sys.stderr)
+        return 130
+    print(f"roughjam sweep: {counts['done']} jammed, {counts['failed']} failed, "
+          f"{counts['errors']} raised, {counts['skipped']} already done; "
+          f"tables in {sweep.output}")
+    return 0 if counts["errors"] == 0 else 1

@@ -1,0 +1,146 @@
+"""Figures from a results folder built from real (tiny) jams."""
+import argparse
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from roughjam import Surface
+from roughjam.cli import UsageError
+from roughjam.plots import (add_parser, force_ratios, load_results, make_figures, point_means,
+                            write_figures)
+from roughjam.protocol import JamParams, jam
+from roughjam.storage import save_packing
+
+# (n, mu, eps, seeds): every point of Figs. 3-6 at least once, in miniature
+POINTS = [(10000, mu, eps, (0, 1)) for eps in (0.25, 0.1, 0.01) for mu in (0.1, 1.0)]
+POINTS += [(10000, 4.0, 0.01, (0, 1)), (10, 0.1, 0.1, (0,)), (10, 1.0, 0.1, (0,))]
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6")
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """A results folder: results.csv plus packings/, with one failed row added."""
+    root = tmp_path_factory.mktemp("results")
+    (root / "packings").mkdir()
+    rows, packings = [], {}
+    for n, mu, eps, seeds in POINTS:
+        for seed in seeds:
+            p = jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=16), seed)
+            assert p.jammed, p.reason
+            name = f"packings/n{n}_mu{mu:g}_eps{eps:g}_N16_seed{seed}.h5"
+            save_packing(root / name, p)
+            rows.append(dict(p.summary(), file=name))
+            packings[name] = p
+    rows.append(dict(status="failed", reason="test", n=10000, mu=1.0, eps=0.1, N=16, seed=9,
+                     phi_J=np.nan, z_J=np.nan, n_m=np.nan, file=np.nan))
+    table = pd.DataFrame(rows)
+    table.to_csv(root / "results.csv", index=False)
+    return root, table, packings
+
+
+def subset(sweep, tmp_path, keep):
+    """A results folder with the rows of ``sweep`` for which keep(row) holds."""
+    root, table, _ = sweep
+    rows = table[table.apply(keep, axis=1)] if len(table) else table
+    (tmp_path / "packings").mkdir(parents=True)
+    for name in rows["file"].dropna():
+        shutil.copy(root / name, tmp_path / name)
+    rows.to_csv(tmp_path / "results.csv", index=False)
+    return tmp_path
+
+
+def check_files(folder, names):
+    for name in names:
+        png, pdf = folder / f"{name}.png", folder / f"{name}.pdf"
+        assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") and png.stat().st_size > 1000
+        assert pdf.read_bytes().startswith(b"%PDF") and pdf.stat().st_size > 1000
+
+
+def test_full_sweep_draws_every_figure(sweep, tmp_path):
+    files, messages = write_figures(sweep[0], tmp_path)
+    assert messages == []
+    assert [f.name for f in files] == [f"{n}.{e}" for n in FIGURES for e in ("png", "pdf")]
+    check_files(tmp_path, FIGURES)
+
+
+def test_folder_without_n10000_reports_missing_figures(sweep, tmp_path):
+    folder = subset(sweep, tmp_path / "res", lambda r: r["n"] == 10)
+    out = tmp_path / "fig"
+    out.mkdir()
+    messages = make_figures(folder, out)
+    for name in ("fig4", "fig5", "fig6"):
+        assert any(m.startswith(f"{name}: needs n=10000") for m in messages), messages
+        assert not list(out.glob(f"{name}.*"))
+    check_files(out, ("fig2", "fig3"))
+
+
+def test_empty_results_still_give_fig2(sweep, tmp_path):
+    folder = subset(sweep, tmp_path / "res", lambda r: False)
+    messages = make_figures(folder, tmp_path)
+    assert [m.split(":")[0] for m in messages] == ["fig3", "fig4", "fig5", "fig6"]
+    check_files(tmp_path, ("fig2",))
+    assert sorted(p.name for p in tmp_path.glob("fig*")) == ["fig2.pdf", "fig2.png"]
+
+
+def test_fig4_without_theory_packings_is_drawn_without_the_line(sweep, tmp_path):
+    folder = subset(sweep, tmp_path / "res", lambda r: r["mu"] != 4.0)
+    out = tmp_path / "fig"
+    out.mkdir()
+    messages = make_figures(folder, out)
+    assert messages == ["fig4: the theory line needs n=10000, mu=4, eps=0.01 (found none); "
+                        "drawn without it"]
+    check_files(out, FIGURES)
+
+
+def test_fig5_names_its_missing_panel(sweep, tmp_path):
+    folder = subset(sweep, tmp_path / "res", lambda r: r["eps"] != 0.25)
+    messages = make_figures(folder, tmp_path)
+    assert messages == ["fig5: panel (a) needs n=10000, eps=0.25 at several mu (found none)"]
+    check_files(tmp_path, FIGURES)
+
+
+def test_missing_packing_files_are_reported_not_fatal(sweep, tmp_path):
+    folder = subset(sweep, tmp_path / "res", lambda r: True)
+    lost = sorted((folder / "packings").glob("n10000_mu4_*"))
+    for path in lost:
+        path.unlink()
+    messages = make_figures(folder, tmp_path)
+    assert len(messages) == 2 and all("packing file(s) listed in results.csv not found" in m
+                                      for m in messages)
+    assert messages[0].startswith("fig4: the theory line needs n=10000, mu=4, eps=0.01")
+    check_files(tmp_path, FIGURES)
+
+
+def test_failed_rows_are_left_out_and_means_are_over_seeds(sweep):
+    root, table, _ = sweep
+    jammed = load_results(root)
+    assert len(jammed) == len(table) - 1 and (jammed["status"] == "jammed").all()
+    m = point_means(jammed, ["n", "eps", "mu"]).set_index(["n", "eps", "mu"])
+    z = jammed[(jammed.n == 10000) & (jammed.eps == 0.1) & (jammed.mu == 1.0)]["z_J"]
+    assert m.loc[(10000, 0.1, 1.0), "z_J"] == pytest.approx(z.mean())
+    assert m.loc[(10000, 0.1, 1.0), "z_J_err"] == pytest.approx(z.std(ddof=1) / np.sqrt(2))
+    assert m.loc[(10, 0.1, 1.0), "z_J_err"] == 0.0     # one seed: no error bar
+
+
+def test_force_ratios_match_the_analysis(sweep):
+    root, table, packings = sweep
+    for name, p in list(packings.items())[:3]:
+        ratios = force_ratios(root, table[table.file == name])
+        assert np.array_equal(ratios, p.analysis.force_ratio())
+
+
+def test_cli_figures(sweep, tmp_path, capsys):
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers(dest="command"))
+    out = tmp_path / "new" / "figs"
+    args = parser.parse_args(["figures", str(sweep[0]), "-o", str(out)])
+    assert args.run(args) == 0
+    printed = capsys.readouterr().out.split()
+    assert printed == [str(out / f"{n}.{e}") for n in FIGURES for e in ("png", "pdf")]
+    with pytest.raises(UsageError, match="nowhere"):
+        args.run(parser.parse_args(["figures", str(tmp_path / "nowhere")]))
+    with pytest.raises(UsageError, match="results.csv") as e:
+        args.run(parser.parse_args(["figures", str(tmp_path)]))
+    assert str(tmp_path) in str(e.value) and "\n" not in str(e.value)

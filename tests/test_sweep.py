@@ -1,0 +1,163 @@
+"""Sweeps: validation, a real Dask scheduler, kill-and-restart, resumption."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from roughjam.protocol import jam
+from roughjam.sweep import SweepError, load_sweep
+
+TINY = """
+output = "{out}"
+samples = {samples}
+[[grid]]
+n = [10000]
+mu = [0.0, 0.5]
+eps = 0.1
+N = {N}
+"""
+
+
+def write(tmp_path, text, name="sweep.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def roughjam(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "roughjam", *map(str, args)],
+                          capture_output=True, text=True, **kw)
+
+
+def test_sweep_on_a_real_dask_scheduler_matches_direct_jams(tmp_path):
+    sched_file = tmp_path / "scheduler.json"
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    dask = Path(sys.executable).with_name("dask")
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", sched_file],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    try:
+        for _ in range(300):
+            if sched_file.exists() and sched_file.stat().st_size:
+                break
+            time.sleep(0.1)
+        procs += [subprocess.Popen([dask, "worker", "--scheduler-file", sched_file,
+                                    "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                  for _ in range(2)]
+        from dask.distributed import Client
+        with Client(scheduler_file=str(sched_file), timeout=60) as c:
+            c.wait_for_workers(2, timeout=120)
+            address = c.scheduler.address
+        f = write(tmp_path, TINY.format(out=tmp_path / "out", samples=2, N=16))
+        r = roughjam("sweep", f, "--scheduler", address, timeout=600)
+        assert r.returncode == 0, r.stderr
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    sweep = load_sweep(f)
+    table = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert len(table) == 4 and set(table.seed) == {0, 1}
+    for _, row in table.iterrows():
+        point = next(p for p in sweep.points if p.mu == row.mu)
+        direct = jam(sweep.surface(point), sweep.params(point), int(row.seed)).summary()
+        for key in ("status", "phi_J", "z_J", "n_m", "n_rattlers", "pressure", "fire_iterations"):
+            assert row[key] == direct[key], key
+    agg = pd.read_csv(tmp_path / "out" / "aggregate.csv")
+    assert len(agg) == 2 and (agg.jammed == 2).all()
+
+
+def test_killed_sweep_restarts_and_finishes_each_jam_once(tmp_path):
+    out = tmp_path / "out"
+    f = write(tmp_path, TINY.format(out=out, samples=6, N=32))
+    cmd = [sys.executable, "-m", "roughjam", "sweep", str(f), "--workers", "2"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    try:
+        deadline = time.time() + 300
+        while time.time() < deadline and len(list((out / "packings").glob("*.h5"))) < 2:
+            time.sleep(0.05)
+    finally:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+    done_before = {x.name for x in (out / "packings").glob("*.h5")}
+    assert 2 <= len(done_before) < 12, "kill must land mid-sweep"
+    (out / "packings" / ".stale.h5.part").write_bytes(b"half a file")
+    mtimes = {x.name: x.stat().st_mtime_ns for x in (out / "packings").glob("*.h5")}
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert f"{len(done_before)} already done" in r.stdout
+    files = sorted(x.name for x in (out / "packings").glob("*.h5"))
+    assert len(files) == 12
+    for name, t in mtimes.items():       # finished jams were not run again
+        assert (out / "packings" / name).stat().st_mtime_ns == t
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == 12 and not table.duplicated(["mu", "seed"]).any()
+    assert (table.status == "jammed").all()
+
+
+def test_added_points_run_alone(tmp_path):
+    out = tmp_path / "out"
+    f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
+    assert roughjam("sweep", f, "--workers", "1", timeout=600).returncode == 0
+    f.write_text(f.read_text().replace("mu = [0.0, 0.5]", "mu = [0.0, 0.5, 1.0]"))
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 0 and "1 jammed, 0 failed, 0 raised, 2 already done" in r.stdout
+    assert len(pd.read_csv(out / "results.csv")) == 3
+
+
+BAD = [
+    ("bogus = 1\n" + TINY, "unknown key bogus"),
+    (TINY + "foo = 2\n", "unknown key grid[0].foo"),
+    (TINY.replace("mu = [0.0, 0.5]", 'mu = "high"'), "grid[0].mu must be a number"),
+    (TINY.replace("n = [10000]", "n = [11]"), "n must be an even integer"),
+    (TINY.replace("mu = [0.0, 0.5]", "mu = [-0.5]"), "mu must be"),
+    (TINY.replace("eps = 0.1", "eps = 0.0"), "eps must be"),
+    (TINY.replace("N = {N}", "N = 1.5"), "grid[0].N must be an integer"),
+    (TINY.replace("samples = {samples}", "samples = 0"), "samples must be"),
+    (TINY + "[protocol]\ndphi = -1.0\n", "dphi must be"),
+    (TINY + "[protocol]\nnot_a_field = 1\n", "unknown key protocol.not_a_field"),
+    ("samples = 1\n", "grid must be"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD)
+def test_bad_sweep_files_fail_before_any_jam(tmp_path, text, message):
+    out = tmp_path / "out"
+    f = write(tmp_path, text.format(out=out, samples=2, N=16))
+    r = roughjam("sweep", f, timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in r.stderr
+    assert not list(out.glob("packings/*.h5"))
+
+
+def test_unwritable_output_folder_fails(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    f = write(tmp_path, TINY.format(out=blocker / "sub", samples=1, N=16))
+    r = roughjam("sweep", f, timeout=120)
+    assert r.returncode == 2 and "output folder" in r.stderr
+
+
+def test_load_sweep_unites_grids_and_applies_max_f(tmp_path):
+    text = TINY.format(out=tmp_path / "o", samples=1, N=16) + """
+[[grid]]
+n = 10
+mu = [0.5, 1.0, 2.0]
+eps = 0.1
+N = 16
+max_f = 0.1
+"""
+    s = load_sweep(write(tmp_path, text))
+    assert [(p.n, p.mu) for p in s.points] == [(10000, 0.0), (10000, 0.5), (10, 0.5)]
+    with pytest.raises(SweepError):
+        load_sweep(write(tmp_path, "samples = 1\n[[grid]]\nn = 2\n"))
