@@ -17,16 +17,16 @@ SURFACES = {"frictionless": rj.smooth_disks(), "rough n=1e4 mu=1 eps=0.1":
 
 
 @nb.njit
-def repeat(n, pos, u, rad, L, pairs, count, params, reach2, rough, force, tau_r):
+def repeat(n, pos, u, rad, L, pairs, dirs, count, params, reach2, rough, force, tau_r):
     V = 0.0
     for _ in range(n):
-        V += kernels.energy_forces(pos, u, rad, L, pairs, count, params, reach2, rough, force,
-                                   tau_r)
+        V += kernels.energy_forces(pos, u, rad, L, pairs, dirs, count, params, reach2, rough,
+                                   force, tau_r)
     return V
 
 
 def per_eval(ws, s):
-    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.count, s.params,
+    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.dirs, ws.plist.count, s.params,
             ws.reach**2, not s.smooth, ws.force, ws.tau_r)
     repeat(1, *args)
     n = max(10, 3_000_000 // ws.radii.size)

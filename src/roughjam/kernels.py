@@ -71,8 +71,31 @@ def separation(i, j, pos, L):
     return dx, dy, dx * dx + dy * dy
 
 
+ATAN_TERMS = 12          # |t| <= T_MAX: the series' remainder is below 1e-19
+T_MAX = 0.15
+
+
+@nb.njit(cache=True, inline="always")
+def pair_angle(dx, dy, c, s, theta_ref):
+    """theta = atan2(d_y, d_x) from the direction (c, s) = (cos, sin) theta_ref at list build.
+
+    theta = theta_ref + atan(t), t = (c d_y - s d_x)/(c d_x + s d_y), with the
+    Taylor series of atan (12 terms, exact to rounding for |t| <= 0.15, a turn of
+    8.5 degrees since the build; beyond it, a full atan2).
+    """
+    dot = c * dx + s * dy
+    t = (c * dy - s * dx) / dot
+    if not (dot > 0.0 and abs(t) <= T_MAX):
+        return math.atan2(dy, dx)
+    t2 = t * t
+    acc = 1.0 / (2 * ATAN_TERMS - 1)
+    for k in range(ATAN_TERMS - 2, -1, -1):
+        acc = 1.0 / (2 * k + 1) - t2 * acc
+    return theta_ref + t * acc
+
+
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r):
+def energy_forces_smooth(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force, tau_r):
     """Harmonic disks (mu = 0): h = r - R_i - R_j; fills ``force``, leaves ``tau_r`` zero.
 
     """
@@ -97,7 +120,7 @@ def energy_forces_smooth(pos, u, rad, L, pairs, npairs, params, reach2, force, t
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r):
+def energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force, tau_r):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
@@ -114,7 +137,8 @@ def energy_forces_rough(pos, u, rad, L, pairs, npairs, params, reach2, force, ta
         if r2 >= reach2 * R * R:
             continue
         r = math.sqrt(r2)
-        omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
+        theta = pair_angle(dx, dy, dirs[k, 0], dirs[k, 1], dirs[k, 2])
+        omega = (rad[i] * u[i] + rad[j] * u[j]) / R - theta
         f, fp, _ = triangle_kernel(omega, params)
         h = r - R + R * f
         if h >= 0.0:
@@ -174,8 +198,10 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r):
+def energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough, force, tau_r):
     """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r)
-    return energy_forces_smooth(pos, u, rad, L, pairs, npairs, params, reach2, force, tau_r)
+        return energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force,
+                                   tau_r)
+    return energy_forces_smooth(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force,
+                                tau_r)

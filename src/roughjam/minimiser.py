@@ -32,7 +32,10 @@ class FireParams:
 
     tol        -- convergence threshold on max_i |F_i|^2 + (tau_i/R_i)^2
     max_iter   -- iteration cap of one minimisation
-    dt_start, dt_max, dt_min -- time steps; dt_max is divided by sqrt(1 + mu^2)
+    dt_start, dt_max, dt_min -- time steps; dt_max is divided by sqrt(k / k_0), the
+                  estimated stiffness of the stiffest mode relative to a normal contact,
+                  k / k_0 = 1 + mu^2 + h_ref mu n / (2 pi eps R_min) (``dt_limit``)
+    h_ref      -- the overlap at which the corner curvature of the profile is estimated
     n_delay    -- downhill steps before dt may grow
     f_inc, f_dec, alpha_start, f_alpha -- the usual FIRE constants
     skin       -- Verlet skin as a fraction of the smallest radius
@@ -49,6 +52,7 @@ class FireParams:
     alpha_start: float = 0.1
     f_alpha: float = 0.99
     skin: float = 0.2
+    h_ref: float = 4e-5
 
     def __post_init__(self):
         for f in fields(self):
@@ -84,7 +88,7 @@ class FireResult:
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, ref, vel,
+def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, or a full pair list.
 
@@ -99,7 +103,8 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, ref, vel,
     N = pos.shape[0]
     reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
-    V = kernels.energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r)
+    V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
+                                  force, tau_r)
     res = kernels.max_residual(force, tau_r)
     status = CONVERGED
     while res >= tol:
@@ -149,11 +154,12 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, ref, vel,
             moved2 = max(moved2, d2)
         it += 1
         if moved2 > half_skin2:
-            npairs = build_pairs(pos, rad, L, reach, skin, pairs, ref)
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref)
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, L, pairs, npairs, params, reach2, rough, force, tau_r)
+        V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
+                                  force, tau_r)
         res = kernels.max_residual(force, tau_r)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
@@ -200,8 +206,22 @@ class Workspace:
         self.L = L
         self.plist.build(self.pos, self.radii, self.L)
 
-    def fire_constants(self, fire: FireParams) -> np.ndarray:
-        dt_max = fire.dt_max / math.sqrt(1.0 + self.surface.mu**2)
+    def dt_limit(self, surface: Surface) -> float:
+        """dt_max / sqrt(1 + mu^2 + h_ref mu n / (2 pi eps R_min)).
+
+        A contact adds the stiffness 1 + (R f'/r)^2 <= 1 + mu^2 along x and, on
+        a rounded corner of the profile, |h| |f''| / R = |h| mu n / (2 pi eps R)
+        along the arc lengths; R_min is the smallest R_i + R_j.
+        """
+        s = surface
+        if s.smooth:
+            return self.fire.dt_max
+        corner = self.fire.h_ref * s.mu * s.n / (2 * math.pi * s.eps * 2 * self.radii.min())
+        return self.fire.dt_max / math.sqrt(1.0 + s.mu**2 + corner)
+
+    def fire_constants(self, surface: Surface) -> np.ndarray:
+        fire = self.fire
+        dt_max = self.dt_limit(surface)
         return np.array([fire.tol, fire.max_iter, dt_max, min(fire.dt_min, dt_max),
                          fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha])
 
@@ -209,14 +229,15 @@ class Workspace:
         """Minimise V from the current state with FIRE (velocities start at rest)."""
         surface = surface or self.surface
         fire = self.fire
-        c = self.fire_constants(fire)
+        c = self.fire_constants(surface)
         st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0
         while True:
             status = fire_loop(self.pos, self.u, self.radii, self.L, surface.params,
                                not surface.smooth, self.reach, self.skin,
-                               self.plist.pairs, self.plist.ref, self.vel, self.force,
+                               self.plist.pairs, self.plist.dirs, self.plist.ref, self.vel,
+                               self.force,
                                self.tau_r, st, c)
             if status != LIST_FULL:
                 break

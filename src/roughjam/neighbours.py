@@ -7,6 +7,10 @@ until some particle has moved by skin/2 since the list was built; the
 minimiser checks that and rebuilds.  Building costs O(N) with a cell list of
 cells no smaller than the largest list range; boxes with fewer than three
 cells per side fall back to the O(N^2) loop over all pairs.
+
+With each pair the list stores its direction at build time, (cos, sin) of
+theta_ref = atan2(d_y, d_x), so that the rough kernel needs only the small
+angle turned since then (``kernels.pair_angle``), not a full atan2.
 """
 from __future__ import annotations
 
@@ -47,14 +51,37 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
 
 
 @nb.njit(cache=True)
-def build_pairs(pos, rad, L, reach, skin, pairs, ref):
-    """Wrap ``pos``, fill ``pairs`` and copy ``pos`` into ``ref``; return the pair count.
+def pair_directions(pos, L, pairs, count, dirs):
+    """dirs[k] = (cos theta_ref, sin theta_ref, theta_ref) of the minimum-image d = x_j - x_i."""
+    for k in range(count):
+        i, j = pairs[k, 0], pairs[k, 1]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dx -= L * round(dx / L)
+        dy -= L * round(dy / L)
+        theta = math.atan2(dy, dx)
+        dirs[k, 0] = math.cos(theta)
+        dirs[k, 1] = math.sin(theta)
+        dirs[k, 2] = theta
+
+
+@nb.njit(cache=True)
+def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref):
+    """Wrap ``pos``, fill ``pairs`` and ``dirs``, copy ``pos`` into ``ref``; return the count.
 
     ``reach = 1 + max f``.  If the count exceeds ``len(pairs)`` the list is
     incomplete: the caller must enlarge it and build again.
     """
     wrap(pos, L)
     ref[:, :] = pos
+    count = _fill_pairs(pos, rad, L, reach, skin, pairs)
+    if count <= pairs.shape[0]:
+        pair_directions(pos, L, pairs, count, dirs)
+    return count
+
+
+@nb.njit(cache=True)
+def _fill_pairs(pos, rad, L, reach, skin, pairs):
     N = pos.shape[0]
     rmax = 0.0
     for i in range(N):
@@ -111,21 +138,25 @@ def brute_force_pairs(pos, rad, L, reach):
 class PairList:
     """A Verlet list of a configuration, grown on demand.
 
-    ``pairs[:count]`` are index pairs (i < j); ``ref`` the positions at the
-    last build.  ``skin`` defaults to a tenth of the smallest radius.
+    ``pairs[:count]`` are index pairs (i < j), ``dirs[:count]`` their
+    directions at the last build (see ``pair_directions``), ``ref`` the
+    positions then.  ``skin`` defaults to a tenth of the smallest radius.
     """
 
     def __init__(self, n_particles: int, reach: float, skin: float):
         self.reach = reach
         self.skin = skin
         self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
+        self.dirs = np.zeros((len(self.pairs), 3))
         self.ref = np.zeros((n_particles, 2))
         self.count = 0
 
     def build(self, pos: np.ndarray, rad: np.ndarray, L: float) -> None:
         """Rebuild from ``pos`` (wrapped in place), enlarging the list if needed."""
         while True:
-            self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.ref)
+            self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.dirs,
+                                     self.ref)
             if self.count <= len(self.pairs):
                 return
             self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)
+            self.dirs = np.zeros((len(self.pairs), 3))
