@@ -36,6 +36,7 @@ class FireParams:
                   estimated stiffness of the stiffest mode relative to a normal contact,
                   k / k_0 = 1 + mu^2 + h_ref mu n / (2 pi eps R_min) (``dt_limit``)
     h_ref      -- the overlap at which the corner curvature of the profile is estimated
+    inertia    -- moment of inertia of u_i in units of R_i^2 (unit mass of the arc length)
     n_delay    -- downhill steps before dt may grow
     f_inc, f_dec, alpha_start, f_alpha -- the usual FIRE constants
     skin       -- Verlet skin as a fraction of the smallest radius
@@ -53,6 +54,7 @@ class FireParams:
     f_alpha: float = 0.99
     skin: float = 0.2
     h_ref: float = 4e-5
+    inertia: float = 1.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -94,11 +96,12 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
 
     ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
     and written, so a call interrupted by a full list resumes exactly.
-    ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha]``.
+    ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
+    1/inertia]``.
     ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
     """
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
-    n_delay, f_inc, f_dec, a0, f_alpha = c[4], c[5], c[6], c[7], c[8]
+    n_delay, f_inc, f_dec, a0, f_alpha, inv_inertia = c[4], c[5], c[6], c[7], c[8], c[9]
     dt, alpha, n_pos, it, npairs = st[0], st[1], st[2], st[3], int(st[4])
     N = pos.shape[0]
     reach2 = reach * reach
@@ -138,7 +141,7 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
         for i in range(N):
             vel[i, 0] += dt * force[i, 0]
             vel[i, 1] += dt * force[i, 1]
-            vel[i, 2] += dt * tau_r[i]
+            vel[i, 2] += dt * tau_r[i] * inv_inertia
             vv += vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
             ff += force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
         mix = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
@@ -223,7 +226,8 @@ class Workspace:
         fire = self.fire
         dt_max = self.dt_limit(surface)
         return np.array([fire.tol, fire.max_iter, dt_max, min(fire.dt_min, dt_max),
-                         fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha])
+                         fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha,
+                         1.0 / fire.inertia])
 
     def minimise(self, surface: Surface | None = None) -> FireResult:
         """Minimise V from the current state with FIRE (velocities start at rest)."""
