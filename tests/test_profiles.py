@@ -11,7 +11,7 @@ EPS = [0.01, 0.1, 0.2, 0.25]
 
 
 def tri_vec(x, eps):
-    return np.array([tri(float(t), eps) for t in np.atleast_1d(x)])
+    return np.array([tri(float(t), eps, 1.0 / eps) for t in np.atleast_1d(x)])
 
 
 @pytest.mark.parametrize("eps", EPS)
@@ -47,9 +47,9 @@ def test_slope_is_one_exactly_on_linear_pieces(eps):
 @given(st.floats(-10, 10), st.sampled_from(EPS))
 def test_derivatives_match_finite_differences(x, eps):
     step = 1e-7
-    t0, d0, dd0 = tri(x, eps)
-    tp, dp, _ = tri(x + step, eps)
-    tm, dm, _ = tri(x - step, eps)
+    t0, d0, dd0 = tri(x, eps, 1 / eps)
+    tp, dp, _ = tri(x + step, eps, 1 / eps)
+    tm, dm, _ = tri(x - step, eps, 1 / eps)
     frac = (x - math.floor(x)) % 1.0
     near = min(abs(frac - b) for b in (0.0, eps, 0.5 - eps, 0.5 + eps, 1 - eps, 1.0))
     assert abs((tp - tm) / (2 * step) - d0) < 1e-6

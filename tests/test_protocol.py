@@ -96,3 +96,18 @@ def test_rattlers_are_removed_iteratively():
 def test_invalid_protocol_parameters_rejected(kw):
     with pytest.raises(ValueError, match="must be"):
         JamParams(**kw)
+
+
+def test_tuned_time_step_keeps_the_physics():
+    """The corner-curvature bound on dt changes the path, not the distributions."""
+    from roughjam import FireParams
+
+    s = Surface(n=10000, mu=1.0, eps=0.01)
+    runs = {}
+    for name, fire in (("tuned", FireParams()), ("plain", FireParams(h_ref=1e-300))):
+        ms = [jam(s, JamParams(N=16), seed=k, fire=fire).analysis.measurements for k in range(10)]
+        runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
+    for q in ("phi_J", "z_J", "n_m"):
+        a, b = runs["tuned"][q], runs["plain"][q]
+        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+        assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q

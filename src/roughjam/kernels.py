@@ -71,8 +71,7 @@ def separation(i, j, pos, L):
     return dx, dy, dx * dx + dy * dy
 
 
-ATAN_TERMS = 12          # |t| <= T_MAX: the series' remainder is below 1e-19
-T_MAX = 0.15
+T_MAX = 0.125           # |t| <= T_MAX: 9 terms of the atan series, remainder < 4e-18
 
 
 @nb.njit(cache=True, inline="always")
@@ -80,18 +79,20 @@ def pair_angle(dx, dy, c, s, theta_ref):
     """theta = atan2(d_y, d_x) from the direction (c, s) = (cos, sin) theta_ref at list build.
 
     theta = theta_ref + atan(t), t = (c d_y - s d_x)/(c d_x + s d_y), with the
-    Taylor series of atan (12 terms, exact to rounding for |t| <= 0.15, a turn of
-    8.5 degrees since the build; beyond it, a full atan2).
+    Taylor series atan(t) = sum_k (-1)^k t^(2k+1)/(2k+1), k < 9, evaluated by
+    Estrin's scheme; exact to rounding for |t| <= 0.125 (a turn of 7 degrees
+    since the build, more than a skin allows at contact); beyond it, atan2.
     """
     dot = c * dx + s * dy
     t = (c * dy - s * dx) / dot
     if not (dot > 0.0 and abs(t) <= T_MAX):
         return math.atan2(dy, dx)
-    t2 = t * t
-    acc = 1.0 / (2 * ATAN_TERMS - 1)
-    for k in range(ATAN_TERMS - 2, -1, -1):
-        acc = 1.0 / (2 * k + 1) - t2 * acc
-    return theta_ref + t * acc
+    z = t * t
+    z2 = z * z
+    z4 = z2 * z2
+    q0 = (1.0 - z / 3.0) + z2 * (1.0 / 5.0 - z / 7.0)
+    q1 = (1.0 / 9.0 - z / 11.0) + z2 * (1.0 / 13.0 - z / 15.0)
+    return theta_ref + t * (q0 + z4 * (q1 + z4 / 17.0))
 
 
 @nb.njit(cache=True)
@@ -145,8 +146,9 @@ def energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, for
             continue
         V += 0.5 * h * h
         # F_j = -h dh/dx_j = -h (n - (R f'/r) t); F_i = -F_j
-        a = -h / r
-        b = h * R * fp / r2
+        inv_r = 1.0 / r
+        a = -h * inv_r
+        b = h * R * fp * inv_r * inv_r
         fx = a * dx - b * dy
         fy = a * dy + b * dx
         force[j, 0] += fx

@@ -168,19 +168,29 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
     return status
 
 
+def cell_order(pos: np.ndarray, L: float, size: float) -> np.ndarray:
+    """A permutation sorting particles by square cells of side >= ``size``, row by row."""
+    nc = max(1, int(L / size))
+    cell = np.floor(np.mod(pos, L) / L * nc).astype(np.int64).clip(0, nc - 1)
+    return np.lexsort((cell[:, 1], cell[:, 0]))
+
+
 class Workspace:
     """Mutable state of one system under minimisation and compression.
 
     Holds positions, angles, the pair list and FIRE's buffers, so that a
     protocol of thousands of minimisations allocates nothing per step.
+    Internally the particles are stored in cell order (``order``), so that
+    neighbours are close in memory; ``config`` gives them back in input order.
     """
 
     def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams()):
         self.surface = surface
         self.fire = fire
-        self.radii = np.array(config.radii)
-        self.pos = np.array(config.positions)
-        self.u = np.array(config.angles)
+        self.order = cell_order(config.positions, config.box_length, 2 * config.radii.max())
+        self.radii = config.radii[self.order]
+        self.pos = config.positions[self.order]
+        self.u = config.angles[self.order]
         self.L = config.box_length
         self.skin = fire.skin * float(self.radii.min())
         self.reach = check_box(config, surface, self.skin)
@@ -192,7 +202,10 @@ class Workspace:
 
     @property
     def config(self) -> Configuration:
-        return Configuration(self.pos.copy(), self.u.copy(), self.radii.copy(), self.L)
+        """The current state as a Configuration, particles in input order."""
+        back = np.empty_like(self.order)
+        back[self.order] = np.arange(len(self.order))
+        return Configuration(self.pos[back], self.u[back], self.radii[back], self.L)
 
     @property
     def phi(self) -> float:

@@ -16,7 +16,7 @@ import numpy as np
 
 
 @nb.njit(cache=True, inline="always")
-def tri(x, eps):
+def tri(x, eps, inv_eps):
     """Smoothed triangle wave Tri_eps(x) of period 1 with its first two derivatives.
 
     Paper, Eq. for Tri_eps: on [0, 1)
@@ -31,30 +31,29 @@ def tri(x, eps):
       Tri = s sign(w) (a - q^2 / (2 eps)),  Tri' = -s (1 - q/eps),
       Tri'' = -s sign(w) [q > 0] / eps,      s = +1 on [0, 1/2), -1 on [1/2, 1).
     Returns (Tri, Tri', Tri''); q = 0 (|Tri'| = 1) exactly on the linear pieces.
+    ``inv_eps`` = 1/eps.
     """
-    t = x - math.floor(x)
-    s = 1.0
-    if t >= 0.5:
-        s = -1.0
-        t -= 0.5
+    t = x - np.floor(x)
+    half = np.floor(2.0 * t)            # 0 on [0, 1/2), 1 on [1/2, 1)
+    s = 1.0 - 2.0 * half
+    t -= 0.5 * half
     w = 0.25 - t
     a = abs(w)
     q = max(0.0, a - (0.25 - eps))
     sw = s * math.copysign(1.0, w)
-    curved = 1.0 / eps if q > 0.0 else 0.0
-    return sw * (a - q * q / (2.0 * eps)), -s * (1.0 - q / eps), -sw * curved
+    curved = inv_eps if q > 0.0 else 0.0
+    return sw * (a - 0.5 * q * q * inv_eps), -s * (1.0 - q * inv_eps), -sw * curved
 
 
 @nb.njit(cache=True, inline="always")
 def triangle_kernel(omega, params):
     """f(omega) = mu (2 pi / n) Tri_eps(n omega / 2 pi) with f' and f''.
 
-    ``params = (n, mu, eps)``.  f' = mu Tri'(.), f'' = mu (n / 2 pi) Tri''(.).
+    ``params = (k, mu, eps, 1/eps, mu/k, mu k)`` with k = n / 2 pi, so that
+    f = (mu/k) Tri(k omega), f' = mu Tri'(k omega), f'' = mu k Tri''(k omega).
     """
-    n, mu, eps = params[0], params[1], params[2]
-    k = n / (2.0 * math.pi)
-    t, dt, ddt = tri(k * omega, eps)
-    return mu * t / k, mu * dt, mu * k * ddt
+    t, dt, ddt = tri(params[0] * omega, params[2], params[3])
+    return params[4] * t, params[1] * dt, params[5] * ddt
 
 
 def _fail(name: str, allowed: str, value) -> None:
@@ -90,8 +89,9 @@ class TriangleSurface:
 
     @property
     def params(self) -> np.ndarray:
-        """Kernel parameters (n, mu, eps) as float64."""
-        return np.array([self.n, self.mu, self.eps], dtype=np.float64)
+        """Kernel parameters (k, mu, eps, 1/eps, mu/k, mu k), k = n/2 pi, as float64."""
+        k = self.n / (2.0 * math.pi)
+        return np.array([k, self.mu, self.eps, 1.0 / self.eps, self.mu / k, self.mu * k])
 
     @property
     def max_f(self) -> float:
