@@ -12,8 +12,8 @@ import roughjam as rj
 from roughjam import kernels
 from roughjam.protocol import JamParams, random_start
 
-SURFACES = {"frictionless": rj.smooth_disks(), "rough n=1e4 mu=1 eps=0.1":
-            rj.Surface(n=10000, mu=1.0, eps=0.1)}
+SURFACES = {"frictionless": rj.smooth_disks(),
+            "rough n=1e4 mu=1 eps=0.1": rj.Surface(n=10000, mu=1.0, eps=0.1)}
 
 
 @nb.njit
@@ -25,37 +25,54 @@ def repeat(n, pos, u, rad, L, pairs, dirs, count, params, reach2, rough, force, 
     return V
 
 
+def best_of(f, trials=5):
+    """Smallest wall time of ``trials`` calls (the machine is shared and noisy)."""
+    times = []
+    for _ in range(trials):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
 def per_eval(ws, s):
-    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.dirs, ws.plist.count, s.params,
-            ws.reach**2, not s.smooth, ws.force, ws.tau_r)
+    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.dirs, ws.plist.count,
+            s.params, ws.reach**2, not s.smooth, ws.force, ws.tau_r)
     repeat(1, *args)
-    n = max(10, 3_000_000 // ws.radii.size)
-    t = time.perf_counter()
-    repeat(n, *args)
-    return (time.perf_counter() - t) / n
+    n = max(10, 1_000_000 // ws.radii.size)
+    return best_of(lambda: repeat(n, *args)) / n
 
 
 def per_iteration(config, s):
-    iters = max(200, 3_000_000 // config.N)
-    ws = rj.Workspace(config, s, rj.FireParams(tol=1e-300, max_iter=iters))
-    ws.minimise()                                   # compile and settle
-    ws = rj.Workspace(config, s, rj.FireParams(tol=1e-300, max_iter=iters))
-    t = time.perf_counter()
-    res = ws.minimise()
-    return (time.perf_counter() - t) / res.iterations
+    iters = max(100, 1_000_000 // config.N)
+    fire = rj.FireParams(tol=1e-300, max_iter=iters)
+    rj.Workspace(config, s, fire).minimise()                       # compile
+    workspaces = [rj.Workspace(config, s, fire) for _ in range(5)]
+    it = iter(workspaces)
+    return best_of(lambda: next(it).minimise()) / iters
 
 
-def main(sizes):
-    print(f"{'N':>6} {'surface':<26} {'pairs':>7} {'eval us':>9} {'FIRE it us':>11} {'ns/particle/it':>15}")
+def measure(sizes):
+    """Rows of N, surface, pairs, eval_us, iteration_us, ns_per_particle_iteration."""
+    rows = []
     for N in sizes:
         c = random_start(JamParams(N=N, phi_start=0.84), 0)
         _, c = rj.minimise(c, rj.smooth_disks(), rj.FireParams(max_iter=20000))
         for name, s in SURFACES.items():
             ws = rj.Workspace(c, s)
             te, ti = per_eval(ws, s), per_iteration(c, s)
-            print(f"{N:>6} {name:<26} {ws.plist.count:>7} {te * 1e6:>9.2f} {ti * 1e6:>11.2f} "
-                  f"{ti / N * 1e9:>15.1f}", flush=True)
+            rows.append(dict(N=N, surface=name, pairs=ws.plist.count, eval_us=te * 1e6,
+                             iteration_us=ti * 1e6, ns_per_particle_iteration=ti / N * 1e9))
+    return rows
+
+
+def table(rows) -> str:
+    lines = ["| N | surface | pairs | force evaluation (us) | FIRE iteration (us) | "
+             "ns per particle per iteration |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r['N']} | {r['surface']} | {r['pairs']} | {r['eval_us']:.2f} | "
+              f"{r['iteration_us']:.2f} | {r['ns_per_particle_iteration']:.1f} |" for r in rows]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [128, 1024, 8192])
+    print(table(measure([int(a) for a in sys.argv[1:]] or [128, 1024, 8192])))

@@ -1,5 +1,7 @@
 """Wall time and FIRE iterations of one N = 128 jam (median over seeds; prints a table).
 
+Also splits the iterations between the compression up to the first over-jammed state and
+the bisection after it.
 Usage: python benchmarks/bench_jam.py [--seeds 5] [--cases smooth,eps0.1,eps0.01]
 """
 import argparse
@@ -9,34 +11,54 @@ import roughjam as rj
 from roughjam.protocol import JamParams, jam
 
 CASES = {"smooth": rj.smooth_disks(),
+         "eps0.25": rj.Surface(n=10000, mu=1.0, eps=0.25),
          "eps0.1": rj.Surface(n=10000, mu=1.0, eps=0.1),
          "eps0.01": rj.Surface(n=10000, mu=1.0, eps=0.01)}
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--N", type=int, default=128)
-    ap.add_argument("--cases", default=",".join(CASES))
-    a = ap.parse_args()
-    jam(rj.smooth_disks(), JamParams(N=16), 0)               # compile outside the timings
+def one(surface, N, seed):
+    steps = []
+    p = jam(surface, JamParams(N=N), seed, progress=steps.append)
+    first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
+    compress = sum(s["iterations"] for s in steps[:first + 1])
+    m = p.analysis.measurements if p.analysis else None
+    return dict(seed=seed, status=p.status, wall=p.wall_time, iterations=p.fire_iterations,
+                compress=compress, bisect=p.fire_iterations - compress,
+                phi_J=m.phi_J if m else float("nan"), z_J=m.z_J if m else float("nan"),
+                n_m=m.n_m if m else float("nan"))
+
+
+def measure(cases, seeds, N=128):
+    jam(CASES["smooth"], JamParams(N=16), 0)                      # compile outside the timings
     jam(CASES["eps0.1"], JamParams(N=16), 0)
-    print(f"{'case':<9} {'seed':>4} {'status':<7} {'wall s':>7} {'FIRE its':>10} {'us/it':>6} "
-          f"{'phi_J':>8} {'z_J':>6} {'n_m':>6}")
-    for name in a.cases.split(","):
-        times, iters = [], []
-        for seed in range(a.seeds):
-            p = jam(CASES[name], JamParams(N=a.N), seed)
-            m = p.analysis.measurements if p.analysis else None
-            times.append(p.wall_time)
-            iters.append(p.fire_iterations)
-            print(f"{name:<9} {seed:>4} {p.status:<7} {p.wall_time:>7.2f} {p.fire_iterations:>10} "
-                  f"{1e6 * p.wall_time / max(p.fire_iterations, 1):>6.2f} "
-                  f"{m.phi_J if m else float('nan'):>8.5f} {m.z_J if m else float('nan'):>6.3f} "
-                  f"{m.n_m if m else float('nan'):>6.3f}", flush=True)
-        print(f"{name:<9} median wall {statistics.median(times):.2f} s, "
-              f"median FIRE iterations {statistics.median(iters):.0f}", flush=True)
+    return {name: [one(CASES[name], N, s) for s in range(seeds)] for name in cases}
+
+
+def summary(rows) -> dict:
+    return dict(wall=statistics.median(r["wall"] for r in rows),
+                iterations=statistics.median(r["iterations"] for r in rows),
+                jammed=sum(r["status"] == "jammed" for r in rows), runs=len(rows))
+
+
+def table(results) -> str:
+    lines = ["| case | seed | status | wall (s) | FIRE iterations | of which bisection | "
+             "us per iteration | phi_J | z_J | n_m |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, rows in results.items():
+        for r in rows:
+            lines.append(f"| {name} | {r['seed']} | {r['status']} | {r['wall']:.2f} | "
+                         f"{r['iterations']} | {r['bisect']} | "
+                         f"{1e6 * r['wall'] / max(r['iterations'], 1):.2f} | {r['phi_J']:.5f} | "
+                         f"{r['z_J']:.3f} | {r['n_m']:.3f} |")
+        s = summary(rows)
+        lines.append(f"| {name} | median | {s['jammed']}/{s['runs']} jammed | {s['wall']:.2f} | "
+                     f"{s['iterations']:.0f} | | | | | |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--N", type=int, default=128)
+    ap.add_argument("--cases", default="smooth,eps0.1,eps0.01")
+    a = ap.parse_args()
+    print(table(measure(a.cases.split(","), a.seeds, a.N)))

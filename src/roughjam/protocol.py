@@ -177,7 +177,8 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
                                  f"(max residual {res.max_residual:.3g})")
         e = res.energy / params.N
         if progress is not None:
-            progress(dict(phi=phi, energy_per_particle=e, dphi=dphi, flips=flips, steps=steps))
+            progress(dict(phi=phi, energy_per_particle=e, dphi=dphi, flips=flips, steps=steps,
+                          iterations=res.iterations))
         if params.v_low < e < params.v_high:
             return end("jammed")
         if (dphi > 0 and e >= params.v_low) or (dphi < 0 and e <= params.v_low):

@@ -1,0 +1,331 @@
+"""roughjam against jax-md on the same frictionless jamming protocol, side by side.
+
+Usage: python benchmarks/bench_jaxmd.py [--seeds 5] [--N 128]
+(needs the ``compare`` extra: ``pip install -e '.[compare]'``, i.e. jax and jax-md).
+
+The protocol is the paper's, identical for both: N disks, the first N//2 with R = 0.5 and the
+rest R = 0.7, v(h) = h^2/2 for h = r - R_i - R_j < 0; the same random start
+(``roughjam.protocol.random_start``) at phi = 0.1, relaxed; then steps phi -> phi + dphi
+(dphi = 1e-4, box and centres rescaled affinely), each followed by FIRE until
+max_i |F_i|^2 < 1e-25 (at most 10^6 iterations); dphi -> -dphi/2 when V/N > 1e-16 while
+compressing or V/N < 1e-16 while decompressing; stop when 1e-16 < V/N < 2e-16.  roughjam runs
+``jam(smooth_disks(), JamParams(N), seed)``.  The jax-md side repeats the protocol loop of
+``roughjam.protocol.jam`` in Python, float for float (same phi and box sequence), and each
+minimisation is one jitted call: ``minimize.fire_descent`` with its default constants, float64
+(jax_enable_x64), stepped inside ``lax.while_loop`` that tests the criterion on every
+iteration, so the iteration count is exact and no Python runs between FIRE steps.  Runs
+alternate roughjam / jax-md per seed; compilation is excluded from both timings (warm-ups
+first).
+
+Choices on the jax-md side, made to keep it fast and fair.  The pair energy is written out
+(jax-md's ``energy.soft_sphere`` is eps/alpha (1 - r/sigma)^alpha, another scale, and its
+wrapper casts float parameters to float32) and mapped with ``smap.pair_neighbor_list`` with
+sigma_ij = R_i + R_j.  Real coordinates in ``space.periodic(L)``, where the side L is an
+argument of the jitted minimiser (the space and the neighbour-list functions are built inside
+it from the traced L), so a new box costs no recompilation and no box transform of
+``space.periodic_general``, and positions are rescaled affinely as roughjam does.  A half
+(``OrderedSparse``) neighbour list of fixed capacity 4N without a cell list (a cell list
+allocated for one box does not follow a box that changes every step, and at N = 128 it built
+no faster): its O(N^2) build costs about 0.5 ms here, more than 20 FIRE steps, so instead of
+rebuilding it after every box change as roughjam does (its cell-list build is cheap) the list
+is kept across minimisations: its range is max(R_i + R_j) + margin + skin (1.4 + 0.1 + 0.1),
+a compression rescales positions and list reference positions alike so that jax-md's own
+rebuild test (a particle moved by skin/2) sees only the non-affine motion, and a rebuild is
+forced only when the box has shrunk by more than (1.4 + skin)/(1.4 + margin + skin) since the
+last build.  When the list is rebuilt inside the FIRE loop the stored force is recomputed with
+the new list, so the convergence test always sees the exact force.  Per FIRE step this list
+was about 6-10x faster than jax-md's all-pairs ``smap.pair`` at N = 128.
+
+jax-md's FIRE (jax_md/minimize.py, ``fire_descent``) is Bitzek et al.'s 2006 FIRE with
+velocity Verlet, not FIRE 2.0 as in roughjam (semi-implicit Euler, mixing before the move, half
+step back on uphill motion, dt_min): the power test and mixing come after the full step, and on
+F.P < 0 it only zeroes the momenta, with no half step back and no floor on dt.  The force norm
+in the mixing is floored, F_norm = sqrt(|F|^2 + 1e-6), so once |F| << 1e-3 (the tail of
+every minimisation, which must reach max_i |F_i| < 3e-13, and the whole near-jamming regime,
+where |F| ~ 1e-7) P -> P + alpha (F |P|/F_norm - P) reduces to the
+damping P -> (1 - alpha) P: damped MD that restarts only on uphill steps.  Its constants go
+through ``util.static_cast`` = ``numpy.min_scalar_type``, which off TPU makes them float16
+(dt_start = alpha_start = 0.0999756, dt_max = 0.3999023, f_inc = 1.0996094, f_alpha = 0.9897461,
+n_min uint8), and dt and alpha are then carried and updated in float16 (velocity Verlet casts dt
+to float32); positions, momenta and forces stay float64.  F.P = 0 exactly counts as a downhill
+step for n_pos but changes neither dt nor alpha (textbook FIRE resets on P <= 0).
+"""
+import argparse
+import importlib.metadata
+import math
+import os
+import statistics
+import time
+import warnings
+
+import numpy as np
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp  # noqa: E402
+from jax import lax  # noqa: E402
+from jax_md import minimize, partition, quantity, smap, space  # noqa: E402
+
+import roughjam as rj  # noqa: E402
+from roughjam.minimiser import FireParams  # noqa: E402
+from roughjam.protocol import JamParams, jam, random_start  # noqa: E402
+
+# jax's scatter warns about an int64 -> int32 cast inside jax-md's neighbour list under x64.
+warnings.filterwarnings("ignore", message="scatter inputs have incompatible types", category=FutureWarning)
+
+FIRE = FireParams()        # tol = 1e-25, max_iter = 10^6: the same criterion and cap for both
+SKIN = 0.1                 # jax-md's dr_threshold: rebuild after a (non-affine) move of SKIN/2
+MARGIN = 0.1               # extra list range that absorbs the affine compression between rebuilds
+
+
+def version(dist):
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "?"
+
+
+class JaxMDJammer:
+    """The protocol of ``roughjam.protocol.jam`` with each minimisation one jitted jax-md call.
+
+    The neighbour list (range r_cut + MARGIN + SKIN) is kept from one minimisation to the next;
+    a compression step rescales positions and list reference positions alike, so jax-md's own
+    displacement test sees only the non-affine motion, and the list is rebuilt before a
+    minimisation when the box has shrunk by more than the factor
+    s_min = (r_cut + SKIN) / (r_cut + MARGIN + SKIN) since the last build: a pair outside the
+    list at build time is then still farther apart than r_cut.
+    """
+
+    def __init__(self, params: JamParams, skin: float = SKIN, margin: float = MARGIN,
+                 capacity_per_particle: int = 4):
+        self.params = params
+        self.radii = params.radii()
+        self.N = params.N
+        self.skin = skin
+        self.r_cut = 2.0 * float(self.radii.max())           # max sigma_ij: the energy's range
+        self.list_cutoff = self.r_cut + margin
+        self.s_min = (self.r_cut + skin) / (self.list_cutoff + skin)
+        self.capacity = capacity_per_particle * self.N
+        self.reallocations = 0
+        self.forced_rebuilds = 0
+        radii = jnp.asarray(self.radii, dtype=jnp.float64)
+        list_cutoff, tol = self.list_cutoff, FIRE.tol
+
+        def harmonic(dr, sigma, **unused):
+            return jnp.where(dr < sigma, 0.5 * (sigma - dr) ** 2, 0.0)
+
+        def functions(L):
+            disp, shift = space.periodic(L)
+            nf = partition.neighbor_list(disp, L, list_cutoff, skin, disable_cell_list=True,
+                                         format=partition.OrderedSparse)
+            pair = smap.pair_neighbor_list(harmonic, space.canonicalize_displacement_or_metric(disp),
+                                           sigma=lambda a, b: a + b)
+
+            def energy(R, neighbor, **unused):
+                return pair(R, neighbor, sigma=radii)
+            return nf, energy, shift
+
+        def relax(R, scale, L, nbrs, rebuild, max_iter):
+            """Rescale by ``scale`` into the box L, then FIRE; returns packed results and the list."""
+            nf, energy, shift = functions(L)
+            force = quantity.force(energy)
+            init, apply = minimize.fire_descent(energy, shift)       # jax-md's defaults
+            R = R * scale
+            ref = nbrs.reference_position * scale
+            # a reference half a box away forces jax-md's own update to rebuild
+            ref = jnp.where(rebuild, R + 0.5 * L, ref)
+            new = nf.update(R, nbrs.set(reference_position=ref))
+            rebuilt = jnp.any(new.reference_position != ref)
+            state = init(R, neighbor=new)
+
+            def residual(s):
+                return jnp.max(jnp.sum(s.force ** 2, axis=1))
+
+            def cond(c):
+                s, nb, it, _ = c
+                r = residual(s)
+                return (r >= tol) & (it < max_iter) & jnp.isfinite(r) & (nb.did_buffer_overflow == 0)
+
+            def body(c):
+                s, nb, it, any_rebuilt = c
+                s = apply(s, neighbor=nb)
+                new = nf.update(s.position, nb)
+                rebuilt = jnp.any(new.reference_position != nb.reference_position)
+                # a list rebuilt after the step: recompute the stored force with it, so that the
+                # convergence test and the next half kick use the exact force
+                s = lax.cond(rebuilt, lambda s: s.set(force=force(s.position, neighbor=new)),
+                             lambda s: s, s)
+                return s, new, it + 1, any_rebuilt | rebuilt
+
+            state, new, it, rebuilt = lax.while_loop(
+                cond, body, (state, new, jnp.zeros((), jnp.int64), rebuilt))
+            out = jnp.stack([energy(state.position, new), residual(state), it.astype(jnp.float64),
+                             (new.did_buffer_overflow != 0).astype(jnp.float64),
+                             rebuilt.astype(jnp.float64)])
+            return state.position, new, out
+
+        self._relax = jax.jit(relax)
+        # one host-side list function and one template (their static fields key the jit cache)
+        cfg = random_start(params, 0)
+        disp, _ = space.periodic(cfg.box_length)
+        self._host_nf = partition.neighbor_list(disp, cfg.box_length, list_cutoff, skin,
+                                                disable_cell_list=True, format=partition.OrderedSparse)
+        self._template = self._make_template(self.capacity, cfg)
+        self.nbrs, self.L_build = self._template, None
+
+    def _make_template(self, capacity, cfg):
+        nb = self._host_nf.allocate(jnp.asarray(cfg.positions))
+        return nb.set(idx=jnp.full((2, capacity), self.N, dtype=nb.idx.dtype), max_occupancy=capacity)
+
+    def compiled_variants(self):
+        return self._relax._cache_size()
+
+    def reset(self):
+        self.nbrs, self.L_build = self._template, None
+
+    def minimise(self, R, L_old, L, max_iter=FIRE.max_iter):
+        """Rescale R from the box L_old to L, run FIRE; (R, V, max |F_i|^2, iterations).
+
+        A list that overflows is grown (a new shape: one recompilation) and the run redone.
+        """
+        while True:
+            rebuild = self.L_build is None or L / self.L_build < self.s_min
+            self.forced_rebuilds += rebuild
+            R1, nbrs, out = self._relax(R, L / L_old, L, self.nbrs, rebuild, max_iter)
+            V, res, it, overflow, rebuilt = np.asarray(out).tolist()
+            if not overflow:
+                self.nbrs = nbrs
+                if rebuilt:
+                    self.L_build = L
+                return R1, V, res, int(it)
+            self.capacity = int(1.5 * self.capacity)
+            self.reallocations += 1
+            self._template = self._make_template(self.capacity, random_start(self.params, 0))
+            self.nbrs, self.L_build = self._template, None
+
+    def jam(self, seed):
+        """Returns a dict: status, reason, phi_J, fire_iterations, steps, flips, wall_time."""
+        p = self.params
+        t0 = time.perf_counter()
+        self.reset()
+        cfg = random_start(p, seed)
+        L = cfg.box_length
+        R, V, res, it = self.minimise(jnp.asarray(cfg.positions), L, L)
+        iterations, steps, flips = it, 0, 0
+        rad2 = float(np.sum(self.radii ** 2))
+        phi, dphi = float(np.pi * rad2 / L ** 2), p.dphi
+        min_L = 2.0 * (self.list_cutoff + self.skin)
+
+        def end(status, reason=""):
+            return dict(status=status, reason=reason, phi_J=math.pi * rad2 / L ** 2 if status == "jammed"
+                        else float("nan"), fire_iterations=iterations, steps=steps, flips=flips,
+                        wall_time=time.perf_counter() - t0)
+
+        if not res < FIRE.tol:
+            return end("failed", f"relaxing the random start: residual {res:.3g} after {it} iterations")
+        while True:
+            if steps >= p.max_steps:
+                return end("failed", f"step budget max_steps={p.max_steps} exhausted at phi={phi:.6f}")
+            phi += dphi
+            L_new = math.sqrt(math.pi * rad2 / phi)
+            if L_new <= min_L:
+                return end("failed", f"box_length {L_new:.4g} below {min_L:.4g}")
+            R, V, res, it = self.minimise(R, L, L_new)
+            L = L_new
+            iterations += it
+            steps += 1
+            if not res < FIRE.tol:
+                return end("failed", f"FIRE did not converge at phi={phi:.10f} (residual {res:.3g}, "
+                                     f"{it} iterations)")
+            e = V / p.N
+            if p.v_low < e < p.v_high:
+                return end("jammed")
+            if (dphi > 0 and e >= p.v_low) or (dphi < 0 and e <= p.v_low):
+                dphi = -dphi / 2
+                flips += 1
+                if abs(dphi) < p.dphi_min:
+                    return end("failed", f"|dphi| fell below dphi_min={p.dphi_min:g} at phi={phi:.12f}")
+
+
+def mean_se(xs):
+    xs = [x for x in xs if math.isfinite(x)]
+    if not xs:
+        return float("nan"), float("nan")
+    m = statistics.fmean(xs)
+    return m, (statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else float("nan"))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5, help="run seeds 0 .. K-1 (default 5)")
+    ap.add_argument("--N", type=int, default=128)
+    a = ap.parse_args()
+    params = JamParams(N=a.N)
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:
+        affinity = os.cpu_count()
+    print(f"cores: {os.cpu_count()} (usable by this process: {affinity}); "
+          f"roughjam {rj.__version__}, jax {jax.__version__}, jaxlib {version('jaxlib')}, "
+          f"jax-md {version('jax-md')}, numba {version('numba')}; jax backend "
+          f"{jax.default_backend()} {jax.devices()}; x64 {jax.config.jax_enable_x64}")
+
+    # warm-ups: compilation is excluded from every timing below
+    t = time.perf_counter()
+    jam(rj.smooth_disks(), JamParams(N=16), 0)
+    t_rj = time.perf_counter() - t
+    t = time.perf_counter()
+    jm = JaxMDJammer(params)
+    warm = random_start(params, 10 ** 6)
+    jm.minimise(jnp.asarray(warm.positions), warm.box_length, warm.box_length, max_iter=100)
+    t_jm = time.perf_counter() - t
+    n_compiled = jm.compiled_variants()
+    jm.forced_rebuilds = 0
+    print(f"warm-up (not timed below): roughjam jam N=16 seed 0 ({t_rj:.1f} s, numba kernels cached "
+          f"or compiled); jax-md one FIRE run capped at 100 steps on seed 10^6's start at N={a.N} "
+          f"({t_jm:.1f} s, jit compilation)")
+    print(f"jax-md: fire_descent defaults, float64, lax.while_loop per minimisation, OrderedSparse "
+          f"neighbour list (capacity {jm.capacity}, range {jm.list_cutoff} + skin {jm.skin}, no cell list, "
+          f"kept across box changes)")
+    print()
+    hdr = (f"{'seed':>4} {'rj s':>8} {'jaxmd s':>9} {'ratio':>7} {'rj FIRE its':>12} "
+           f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}")
+    print(hdr, flush=True)
+    rows = []
+    for seed in range(a.seeds):
+        p = jam(rj.smooth_disks(), params, seed)
+        r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
+        q = jm.jam(seed)
+        row = dict(seed=seed, rj_t=p.wall_time, jm_t=q["wall_time"], rj_it=p.fire_iterations,
+                   jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"])
+        rows.append(row)
+        print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
+              f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
+              f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
+              f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f}", flush=True)
+        for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"])):
+            if status != "jammed":
+                print(f"     {name} seed {seed} failed: {reason}", flush=True)
+
+    def med(k):
+        return statistics.median(r[k] for r in rows)
+
+    print()
+    print(f"median wall time: roughjam {med('rj_t'):.2f} s, jax-md {med('jm_t'):.2f} s; median ratio "
+          f"jax-md/roughjam {statistics.median(r['jm_t'] / r['rj_t'] for r in rows):.1f}")
+    print(f"median FIRE iterations: roughjam {med('rj_it'):.0f}, jax-md {med('jm_it'):.0f}")
+    print(f"median time per FIRE iteration: roughjam "
+          f"{statistics.median(1e6 * r['rj_t'] / r['rj_it'] for r in rows):.2f} us, jax-md "
+          f"{statistics.median(1e6 * r['jm_t'] / r['jm_it'] for r in rows):.2f} us")
+    for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi")):
+        m, se = mean_se([r[k] for r in rows])
+        print(f"phi_J {name:<8}: {m:.6f} +- {se:.6f} (mean +- standard error, "
+              f"{sum(math.isfinite(r[k]) for r in rows)} jammed of {len(rows)})")
+    recompiled = jm.compiled_variants() - n_compiled
+    print(f"jax-md recompilations during the timed runs: {recompiled}; neighbour-list reallocations: "
+          f"{jm.reallocations}; forced list rebuilds (jam starts and box changes): {jm.forced_rebuilds}")
+
+
+if __name__ == "__main__":
+    main()
