@@ -162,17 +162,6 @@ def energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, for
 
 
 @nb.njit(cache=True)
-def max_residual(force, tau_r):
-    """max_i |F_i|^2 + (tau_i / R_i)^2, the convergence measure of FIRE."""
-    m = 0.0
-    for i in range(force.shape[0]):
-        s = force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
-        if s > m:
-            m = s
-    return m
-
-
-@nb.njit(cache=True)
 def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
     """Every overlapping pair (h < 0) of the list, written to ``out``.
 

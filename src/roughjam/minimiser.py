@@ -90,7 +90,21 @@ class FireResult:
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
+def _residual_power(force, tau_r, vel):
+    """(max_i |F_i|^2 + (tau_i/R_i)^2, |F|^2, F.v) in one pass."""
+    res = 0.0
+    ff = 0.0
+    P = 0.0
+    for i in range(force.shape[0]):
+        f2 = force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
+        res = max(res, f2)
+        ff += f2
+        P += force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1] + tau_r[i] * vel[i, 2]
+    return res, ff, P
+
+
+@nb.njit(cache=True)
+def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, or a full pair list.
 
@@ -107,8 +121,8 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
     reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
     V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
-                                  force, tau_r)
-    res = kernels.max_residual(force, tau_r)
+                              force, tau_r)
+    res, ff, P = _residual_power(force, tau_r, vel)
     status = CONVERGED
     while res >= tol:
         if not (math.isfinite(V) and math.isfinite(res)):
@@ -117,9 +131,6 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
         if it >= max_iter:
             status = MAX_ITER
             break
-        P = 0.0
-        for i in range(N):
-            P += force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1] + tau_r[i] * vel[i, 2]
         if P > 0.0:
             n_pos += 1
             if n_pos > n_delay:
@@ -132,18 +143,16 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
             for i in range(N):
                 pos[i, 0] -= 0.5 * dt * vel[i, 0]
                 pos[i, 1] -= 0.5 * dt * vel[i, 1]
-                u[i] -= 0.5 * dt * vel[i, 2] / rad[i]
+                u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
                 vel[i, 0] = 0.0
                 vel[i, 1] = 0.0
                 vel[i, 2] = 0.0
         vv = 0.0
-        ff = 0.0
         for i in range(N):
             vel[i, 0] += dt * force[i, 0]
             vel[i, 1] += dt * force[i, 1]
             vel[i, 2] += dt * tau_r[i] * inv_inertia
             vv += vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
-            ff += force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
         mix = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
         moved2 = 0.0
         for i in range(N):
@@ -152,7 +161,7 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
             vel[i, 2] = (1.0 - alpha) * vel[i, 2] + mix * tau_r[i]
             pos[i, 0] += dt * vel[i, 0]
             pos[i, 1] += dt * vel[i, 1]
-            u[i] += dt * vel[i, 2] / rad[i]
+            u[i] += dt * vel[i, 2] * inv_rad[i]
             d2 = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2
             moved2 = max(moved2, d2)
         it += 1
@@ -163,7 +172,7 @@ def fire_loop(pos, u, rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
                 break
         V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
                                   force, tau_r)
-        res = kernels.max_residual(force, tau_r)
+        res, ff, P = _residual_power(force, tau_r, vel)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
 
@@ -251,7 +260,8 @@ class Workspace:
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0
         while True:
-            status = fire_loop(self.pos, self.u, self.radii, self.L, surface.params,
+            status = fire_loop(self.pos, self.u, self.radii, 1.0 / self.radii, self.L,
+                               surface.params,
                                not surface.smooth, self.reach, self.skin,
                                self.plist.pairs, self.plist.dirs, self.plist.ref, self.vel,
                                self.force,
