@@ -96,12 +96,9 @@ def pair_angle(dx, dy, c, s, theta_ref):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force, tau_r):
-    """Harmonic disks (mu = 0): h = r - R_i - R_j; fills ``force``, leaves ``tau_r`` zero.
-
-    """
+def energy_forces_smooth(pos, rad, L, pairs, npairs, force):
+    """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
     force[:] = 0.0
-    tau_r[:] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
@@ -194,5 +191,5 @@ def energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough, fo
     if rough:
         return energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force,
                                    tau_r)
-    return energy_forces_smooth(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force,
-                                tau_r)
+    tau_r[:] = 0.0
+    return energy_forces_smooth(pos, rad, L, pairs, npairs, force)
