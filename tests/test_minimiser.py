@@ -17,11 +17,8 @@ def test_fire_reaches_tolerance(surface):
     assert res.converged and res.iterations > 0
     e = evaluate(final, surface)
     residual = np.max(np.sum(e.forces**2, axis=1) + (e.torques / final.radii) ** 2)
-    # A fresh pair list takes theta from atan2 rather than from its reference direction:
-    # rounding at 1e-16 in theta, times the corner stiffness at overlaps ~1e-2, moves the
-    # forces by ~1e-14 against the threshold 3e-13.
-    assert residual < 1.5e-25
-    assert res.max_residual == pytest.approx(residual, rel=0.3, abs=1e-40)
+    assert residual < 1e-25
+    assert res.max_residual == pytest.approx(residual, rel=1e-3, abs=1e-40)
     assert res.energy == pytest.approx(e.energy, rel=1e-9, abs=1e-30)
     assert e.energy < evaluate(c, surface).energy
 

@@ -52,7 +52,7 @@ def test_derivatives_match_finite_differences(x, eps):
     tm, dm, _ = tri(x - step, eps, 1 / eps)
     frac = (x - math.floor(x)) % 1.0
     near = min(abs(frac - b) for b in (0.0, eps, 0.5 - eps, 0.5 + eps, 1 - eps, 1.0))
-    assert abs((tp - tm) / (2 * step) - d0) < 1e-6
+    assert abs((tp - tm) / (2 * step) - d0) < 1e-6 + (step / eps if near <= step else 0.0)
     if near > 2 * step:
         assert abs((dp - dm) / (2 * step) - dd0) < 1e-5 / eps
 

@@ -104,7 +104,7 @@ def _residual_power(force, tau_r, vel):
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, ref, vel,
+def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, ref, rank, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, or a full pair list.
 
@@ -166,7 +166,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, 
             moved2 = max(moved2, d2)
         it += 1
         if moved2 > half_skin2:
-            npairs = build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref)
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref, rank)
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
@@ -203,7 +203,7 @@ class Workspace:
         self.L = config.box_length
         self.skin = fire.skin * float(self.radii.min())
         self.reach = check_box(config, surface, self.skin)
-        self.plist = PairList(config.N, self.reach, self.skin)
+        self.plist = PairList(config.N, self.reach, self.skin, rank=self.order)
         self.vel = np.zeros((config.N, 3))
         self.force = np.zeros((config.N, 2))
         self.tau_r = np.zeros(config.N)
@@ -252,24 +252,31 @@ class Workspace:
                          1.0 / fire.inertia])
 
     def minimise(self, surface: Surface | None = None) -> FireResult:
-        """Minimise V from the current state with FIRE (velocities start at rest)."""
+        """Minimise V from the current state with FIRE (velocities start at rest).
+
+        A rough minimum is confirmed on a freshly built pair list, whose angles
+        come straight from atan2 (as in ``model.evaluate``); FIRE goes on from
+        there in the rare case that the rounding of the angle series mattered.
+        """
         surface = surface or self.surface
         fire = self.fire
         c = self.fire_constants(surface)
         st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0
+        inv_rad = 1.0 / self.radii
+        rough = not surface.smooth
         while True:
-            status = fire_loop(self.pos, self.u, self.radii, 1.0 / self.radii, self.L,
-                               surface.params,
-                               not surface.smooth, self.reach, self.skin,
-                               self.plist.pairs, self.plist.dirs, self.plist.ref, self.vel,
-                               self.force,
+            status = fire_loop(self.pos, self.u, self.radii, inv_rad, self.L, surface.params,
+                               rough, self.reach, self.skin, self.plist.pairs, self.plist.dirs,
+                               self.plist.ref, self.plist.rank, self.vel, self.force,
                                self.tau_r, st, c)
-            if status != LIST_FULL:
-                break
-            self.plist.build(self.pos, self.radii, self.L)
-            st[4] = self.plist.count
+            stale = not np.array_equal(self.pos, self.plist.ref)
+            if status == LIST_FULL or (status == CONVERGED and rough and stale):
+                self.plist.build(self.pos, self.radii, self.L)
+                st[4] = self.plist.count
+                continue
+            break
         self.plist.count = int(st[4])
         return FireResult(status == CONVERGED, status, MESSAGES[status], int(st[3]),
                           float(st[5]), float(st[6]))

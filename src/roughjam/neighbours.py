@@ -40,21 +40,25 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
     rc = (rad[i] + rad[j]) * reach + skin
     if dx * dx + dy * dy < rc * rc:
         if count < pairs.shape[0]:
-            if i < j:
-                pairs[count, 0] = i
-                pairs[count, 1] = j
-            else:
-                pairs[count, 0] = j
-                pairs[count, 1] = i
+            pairs[count, 0] = i
+            pairs[count, 1] = j
         count += 1
     return count
 
 
 @nb.njit(cache=True)
-def pair_directions(pos, L, pairs, count, dirs):
-    """dirs[k] = (cos theta_ref, sin theta_ref, theta_ref) of the minimum-image d = x_j - x_i."""
+def pair_directions(pos, L, pairs, count, dirs, rank):
+    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set dirs[k] = (cos, sin, theta_ref)
+    of its minimum-image d = x_j - x_i.
+
+    ``rank`` is the particles' index in the caller's order, so that a workspace that
+    stores them permuted computes every theta_ij exactly as ``model.evaluate`` does.
+    """
     for k in range(count):
         i, j = pairs[k, 0], pairs[k, 1]
+        if rank[i] > rank[j]:
+            i, j = j, i
+            pairs[k, 0], pairs[k, 1] = i, j
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
         dx -= L * round(dx / L)
@@ -66,7 +70,7 @@ def pair_directions(pos, L, pairs, count, dirs):
 
 
 @nb.njit(cache=True)
-def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref):
+def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref, rank):
     """Wrap ``pos``, fill ``pairs`` and ``dirs``, copy ``pos`` into ``ref``; return the count.
 
     ``reach = 1 + max f``.  If the count exceeds ``len(pairs)`` the list is
@@ -76,7 +80,7 @@ def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref):
     ref[:, :] = pos
     count = _fill_pairs(pos, rad, L, reach, skin, pairs)
     if count <= pairs.shape[0]:
-        pair_directions(pos, L, pairs, count, dirs)
+        pair_directions(pos, L, pairs, count, dirs, rank)
     return count
 
 
@@ -138,14 +142,15 @@ def brute_force_pairs(pos, rad, L, reach):
 class PairList:
     """A Verlet list of a configuration, grown on demand.
 
-    ``pairs[:count]`` are index pairs (i < j), ``dirs[:count]`` their
+    ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``dirs[:count]`` their
     directions at the last build (see ``pair_directions``), ``ref`` the
     positions then.  ``skin`` defaults to a tenth of the smallest radius.
     """
 
-    def __init__(self, n_particles: int, reach: float, skin: float):
+    def __init__(self, n_particles: int, reach: float, skin: float, rank=None):
         self.reach = reach
         self.skin = skin
+        self.rank = np.arange(n_particles) if rank is None else np.asarray(rank, np.int64)
         self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
         self.dirs = np.zeros((len(self.pairs), 3))
         self.ref = np.zeros((n_particles, 2))
@@ -155,7 +160,7 @@ class PairList:
         """Rebuild from ``pos`` (wrapped in place), enlarging the list if needed."""
         while True:
             self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.dirs,
-                                     self.ref)
+                                     self.ref, self.rank)
             if self.count <= len(self.pairs):
                 return
             self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)

@@ -28,6 +28,7 @@ import itertools
 import math
 import os
 import sys
+import tempfile
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -236,9 +237,16 @@ def aggregate(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.part")
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    """Write atomically: a uniquely named temporary file renamed into place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            df.to_csv(fh, index=False)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None) -> dict:
