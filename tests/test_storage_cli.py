@@ -83,3 +83,10 @@ def test_cli_bad_parameters_exit_2_without_file(args, word, tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0] and "Traceback" not in r.stderr
     assert not out.exists() and r.stdout == ""
+
+
+def test_cli_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "roughjam", "jam", "--N", "8", "--mu", "0",
+                        "--json"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == ""
+    assert json.loads(r.stdout)["status"] == "jammed"

@@ -93,7 +93,8 @@ class Sweep:
         return self.output / "packings" / f"{p.name}_seed{seed}.h5"
 
     def jobs(self):
-        return [(p, s) for p in self.points for s in range(self.samples)]
+        """Every (point, seed), seed by seed, so that each point gets data early."""
+        return [(p, s) for s in range(self.samples) for p in self.points]
 
     def pending(self):
         return [(p, s) for p, s in self.jobs() if not self.path(p, s).exists()]
