@@ -44,12 +44,12 @@ def per_eval(ws, s):
 
 
 def per_iteration(config, s):
+    """Seconds per FIRE step (the same deterministic run, repeated; best of five)."""
     iters = max(100, 1_000_000 // config.N)
     fire = rj.FireParams(tol=1e-300, max_iter=iters)
-    rj.Workspace(config, s, fire).minimise()                       # compile
-    workspaces = [rj.Workspace(config, s, fire) for _ in range(5)]
-    it = iter(workspaces)
-    return best_of(lambda: next(it).minimise()) / iters
+    steps = rj.Workspace(config, s, fire).minimise().iterations    # compile; may end early at V = 0
+    workspaces = iter([rj.Workspace(config, s, fire) for _ in range(5)])
+    return best_of(lambda: next(workspaces).minimise()) / steps
 
 
 def measure(sizes):

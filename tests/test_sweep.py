@@ -161,3 +161,20 @@ max_f = 0.1
     assert [(p.n, p.mu) for p in s.points] == [(10000, 0.0), (10000, 0.5), (10, 0.5)]
     with pytest.raises(SweepError):
         load_sweep(write(tmp_path, "samples = 1\n[[grid]]\nn = 2\n"))
+
+
+def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
+    out = tmp_path / "out"
+    f = write(tmp_path, TINY.format(out=out, samples=8, N=32))
+    p = subprocess.Popen([sys.executable, "-m", "roughjam", "sweep", str(f), "--workers", "2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list((out / "packings").glob("*.h5")):
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)          # what a terminal's Ctrl-C sends
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130
+    assert "interrupted" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    table = pd.read_csv(out / "results.csv")
+    assert len(table) == len(list((out / "packings").glob("*.h5"))) >= 1

@@ -27,6 +27,7 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import signal
 import sys
 import tempfile
 import tomllib
@@ -267,8 +268,15 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
         return counts
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
-                               processes=True, dashboard_address=None)
+        # Worker processes inherit an ignored SIGINT: Ctrl-C reaches this process alone,
+        # which then shuts the cluster down; their log shows errors only (the bar reports).
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+        finally:
+            signal.signal(signal.SIGINT, handler)
     client = Client(scheduler or cluster)
     futures = [client.submit(run_one, sweep, p, s, pure=False, key=f"jam-{p.name}-seed{s}")
                for p, s in todo]
