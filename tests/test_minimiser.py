@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from roughjam import FireParams, Surface, evaluate, minimise, smooth_disks
-from roughjam.minimiser import MAX_ITER
+from roughjam.minimiser import BELOW_FLOOR, MAX_ITER, Workspace
 
 from conftest import random_configuration
 
@@ -50,3 +50,20 @@ def test_already_relaxed_configuration_takes_no_step():
 def test_invalid_fire_params_rejected(kw):
     with pytest.raises(ValueError):
         FireParams(**kw)
+
+
+@pytest.mark.parametrize("surface", [smooth_disks(), Surface(n=10000, mu=1.0, eps=0.01)])
+def test_fire_stops_below_the_floor_and_the_minimum_lies_lower(surface):
+    c = random_configuration(N=32, phi=0.6, seed=2)
+    if not surface.smooth:
+        c = minimise(c, smooth_disks(), FireParams(max_iter=20))[1]
+    ws = Workspace(c, surface)
+    V0 = evaluate(c, surface).energy
+    floor = 1e-6 * V0
+    stopped = ws.minimise(floor=floor)
+    assert stopped.status == BELOW_FLOOR and not stopped.converged
+    assert 0 < stopped.iterations and stopped.energy < floor
+    assert evaluate(ws.config, surface).energy == pytest.approx(stopped.energy, rel=1e-9)
+    full = ws.minimise()
+    assert full.converged and full.energy <= stopped.energy
+    assert Workspace(c, surface).minimise(floor=2 * V0).iterations == 0

@@ -92,7 +92,8 @@ def test_rattlers_are_removed_iteratively():
 
 
 @pytest.mark.parametrize("kw", [dict(N=1), dict(phi_start=1.2), dict(dphi=-1e-4),
-                                dict(v_high=1e-17), dict(radius_small=0.0), dict(N=12.5)])
+                                dict(v_high=1e-17), dict(radius_small=0.0), dict(N=12.5),
+                                dict(stop_below_window=1)])
 def test_invalid_protocol_parameters_rejected(kw):
     with pytest.raises(ValueError, match="must be"):
         JamParams(**kw)
@@ -109,5 +110,23 @@ def test_tuned_time_step_keeps_the_physics():
         runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
     for q in ("phi_J", "z_J", "n_m"):
         a, b = runs["tuned"][q], runs["plain"][q]
+        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+        assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q
+
+
+@pytest.mark.parametrize("surface, N", [(smooth_disks(), 32), (Surface(n=10000, mu=1.0, eps=0.01), 16)],
+                         ids=["frictionless", "n=1e4 mu=1 eps=0.01"])
+def test_stopping_below_the_window_keeps_the_physics(surface, N):
+    """Ending unjammed minimisations at V/N < v_low changes the path, not the distributions."""
+    runs, iterations = {}, {}
+    for stop in (True, False):
+        ps = [jam(surface, JamParams(N=N, stop_below_window=stop), seed=k) for k in range(10)]
+        assert all(p.jammed for p in ps)
+        ms = [p.analysis.measurements for p in ps]
+        runs[stop] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
+        iterations[stop] = sum(p.fire_iterations for p in ps)
+    assert iterations[True] < iterations[False]
+    for q in ("phi_J", "z_J", "n_m"):
+        a, b = runs[True][q], runs[False][q]
         se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
         assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q

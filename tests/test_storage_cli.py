@@ -90,3 +90,16 @@ def test_cli_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path):
                         "--json"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == ""
     assert json.loads(r.stdout)["status"] == "jammed"
+
+
+def test_files_without_later_fields_load_with_their_old_values(packing, tmp_path):
+    path = save_packing(tmp_path / "p.h5", packing)
+    with h5py.File(path, "r+") as f:
+        del f.attrs["stop_below_window"]
+    assert load_packing(path).params.stop_below_window is False
+
+
+def test_cli_minimise_fully_is_recorded(tmp_path, capsys):
+    out = tmp_path / "p.h5"
+    assert main(["jam", "--N", "16", "--mu", "0", "--minimise-fully", "-o", str(out)]) == 0
+    assert load_packing(out).params.stop_below_window is False

@@ -35,6 +35,9 @@ def _jam_parser(sub):
     p.add_argument("--radius-large", type=float, default=0.7)
     p.add_argument("--dphi", type=float, default=1e-4)
     p.add_argument("--rattler-threshold", type=int, default=2)
+    p.add_argument("--minimise-fully", action="store_true",
+                   help="run every minimisation to FIRE's tolerance, as the paper words it "
+                        "(default: an unjammed one stops once V/N < v_low)")
     p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     return p
@@ -113,7 +116,8 @@ def run_jam(args) -> int:
         surface = Surface(n=args.n, mu=args.mu, eps=args.eps)
         params = JamParams(N=args.N, radius_small=args.radius_small,
                            radius_large=args.radius_large, dphi=args.dphi,
-                           rattler_threshold=args.rattler_threshold)
+                           rattler_threshold=args.rattler_threshold,
+                           stop_below_window=not args.minimise_fully)
         if args.seed < 0:
             raise ValueError(f"seed must be an integer >= 0 (got {args.seed})")
     except ValueError as e:

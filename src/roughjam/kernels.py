@@ -64,10 +64,10 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
 
 
 @nb.njit(cache=True, inline="always")
-def separation(i, j, pos, L):
-    """Minimum-image d = x_j - x_i and r^2 (positions wrapped at the last list build)."""
-    dx = min_image(pos[j, 0] - pos[i, 0], L)
-    dy = min_image(pos[j, 1] - pos[i, 1], L)
+def separation(i, j, k, pos, dirs):
+    """Minimum-image d = x_j - x_i - s_k and r^2, s_k the image shift of pair k at build."""
+    dx = pos[j, 0] - pos[i, 0] - dirs[k, 3]
+    dy = pos[j, 1] - pos[i, 1] - dirs[k, 4]
     return dx, dy, dx * dx + dy * dy
 
 
@@ -96,13 +96,13 @@ def pair_angle(dx, dy, c, s, theta_ref):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, rad, L, pairs, npairs, force):
+def energy_forces_smooth(pos, rad, pairs, dirs, npairs, force):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
     force[:] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r2 = separation(i, j, pos, L)
+        dx, dy, r2 = separation(i, j, k, pos, dirs)
         R = rad[i] + rad[j]
         if r2 >= R * R:
             continue
@@ -118,7 +118,7 @@ def energy_forces_smooth(pos, rad, L, pairs, npairs, force):
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force, tau_r):
+def energy_forces_rough(pos, u, rad, pairs, dirs, npairs, params, reach2, force, tau_r):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
@@ -130,7 +130,7 @@ def energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, for
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r2 = separation(i, j, pos, L)
+        dx, dy, r2 = separation(i, j, k, pos, dirs)
         R = rad[i] + rad[j]
         if r2 >= reach2 * R * R:
             continue
@@ -186,10 +186,10 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough, force, tau_r):
+def energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough, force, tau_r):
     """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, L, pairs, dirs, npairs, params, reach2, force,
+        return energy_forces_rough(pos, u, rad, pairs, dirs, npairs, params, reach2, force,
                                    tau_r)
     tau_r[:] = 0.0
-    return energy_forces_smooth(pos, rad, L, pairs, npairs, force)
+    return energy_forces_smooth(pos, rad, pairs, dirs, npairs, force)

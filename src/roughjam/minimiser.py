@@ -21,9 +21,9 @@ from . import kernels
 from .model import Configuration, Surface, check_box
 from .neighbours import PairList, build_pairs
 
-CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE = 0, 1, 2, 3
+CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR = 0, 1, 2, 3, 4
 MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached",
-            NOT_FINITE: "non-finite energy or force"}
+            NOT_FINITE: "non-finite energy or force", BELOW_FLOOR: "energy below the floor"}
 
 
 @dataclass(frozen=True)
@@ -89,44 +89,66 @@ class FireResult:
     max_residual: float
 
 
-@nb.njit(cache=True)
-def _residual_power(force, tau_r, vel):
-    """(max_i |F_i|^2 + (tau_i/R_i)^2, |F|^2, F.v) in one pass."""
+@nb.njit(cache=True, fastmath={"reassoc", "nsz"})
+def _residual_power(force, tau_r, vel, inv_inertia):
+    """One pass over the particles after a force evaluation.
+
+    Returns max_i |F_i|^2 + (tau_i/R_i)^2 (the residual), |F|^2, P = F.v, |v|^2,
+    a.v and |a|^2, where a = (F_x, F_y, tau_i / (R_i I_i)) is the acceleration;
+    the last three give |v + dt a|^2 for any dt without another pass.
+    """
     res = 0.0
     ff = 0.0
     P = 0.0
+    vv = 0.0
+    av = 0.0
+    aa = 0.0
     for i in range(force.shape[0]):
-        f2 = force[i, 0] ** 2 + force[i, 1] ** 2 + tau_r[i] ** 2
+        fx, fy, ft = force[i, 0], force[i, 1], tau_r[i]
+        vx, vy, vt = vel[i, 0], vel[i, 1], vel[i, 2]
+        f2 = fx * fx + fy * fy + ft * ft
         res = max(res, f2)
         ff += f2
-        P += force[i, 0] * vel[i, 0] + force[i, 1] * vel[i, 1] + tau_r[i] * vel[i, 2]
-    return res, ff, P
+        fv = fx * vx + fy * vy
+        P += fv + ft * vt
+        vv += vx * vx + vy * vy + vt * vt
+        av += fv + ft * inv_inertia * vt
+        aa += fx * fx + fy * fy + (ft * inv_inertia) ** 2
+    return res, ff, P, vv, av, aa
 
 
 @nb.njit(cache=True)
 def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, ref, rank, vel,
               force, tau_r, st, c):
-    """Run FIRE 2.0 until convergence, the cap, or a full pair list.
+    """Run FIRE 2.0 until convergence, the cap, a full pair list or V < floor.
 
+    One step: adapt dt and alpha from P = F.v (on P <= 0 step back by dt v / 2 and
+    stop), kick v += dt a, mix v = (1 - alpha) v + alpha |v| F / |F|, drift
+    x += dt v.  Kick and mix are one pass, with |v + dt a|^2 from the sums of
+    ``_residual_power``.
     ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
     and written, so a call interrupted by a full list resumes exactly.
     ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
-    1/inertia]``.
+    1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V < floor.
     ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
     """
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
     n_delay, f_inc, f_dec, a0, f_alpha, inv_inertia = c[4], c[5], c[6], c[7], c[8], c[9]
+    floor = c[10]
     dt, alpha, n_pos, it, npairs = st[0], st[1], st[2], st[3], int(st[4])
     N = pos.shape[0]
     reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
-    V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
+    V = kernels.energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough,
                               force, tau_r)
-    res, ff, P = _residual_power(force, tau_r, vel)
+    res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
     status = CONVERGED
     while res >= tol:
         if not (math.isfinite(V) and math.isfinite(res)):
             status = NOT_FINITE
+            break
+        if V < floor:
+            status = BELOW_FLOOR
             break
         if it >= max_iter:
             status = MAX_ITER
@@ -147,21 +169,21 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, 
                 vel[i, 0] = 0.0
                 vel[i, 1] = 0.0
                 vel[i, 2] = 0.0
-        vv = 0.0
-        for i in range(N):
-            vel[i, 0] += dt * force[i, 0]
-            vel[i, 1] += dt * force[i, 1]
-            vel[i, 2] += dt * tau_r[i] * inv_inertia
-            vv += vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2
-        mix = alpha * math.sqrt(vv / ff) if ff > 0.0 else 0.0
+            vv, av = 0.0, 0.0
+        kicked2 = vv + 2.0 * dt * av + dt * dt * aa          # |v + dt a|^2
+        mix = alpha * math.sqrt(max(kicked2, 0.0) / ff) if ff > 0.0 else 0.0
+        keep = 1.0 - alpha
+        cx = keep * dt + mix
+        cu = keep * dt * inv_inertia + mix
         moved2 = 0.0
         for i in range(N):
-            vel[i, 0] = (1.0 - alpha) * vel[i, 0] + mix * force[i, 0]
-            vel[i, 1] = (1.0 - alpha) * vel[i, 1] + mix * force[i, 1]
-            vel[i, 2] = (1.0 - alpha) * vel[i, 2] + mix * tau_r[i]
-            pos[i, 0] += dt * vel[i, 0]
-            pos[i, 1] += dt * vel[i, 1]
-            u[i] += dt * vel[i, 2] * inv_rad[i]
+            vx = keep * vel[i, 0] + cx * force[i, 0]
+            vy = keep * vel[i, 1] + cx * force[i, 1]
+            vt = keep * vel[i, 2] + cu * tau_r[i]
+            vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vt
+            pos[i, 0] += dt * vx
+            pos[i, 1] += dt * vy
+            u[i] += dt * vt * inv_rad[i]
             d2 = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2
             moved2 = max(moved2, d2)
         it += 1
@@ -170,9 +192,9 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, 
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, L, pairs, dirs, npairs, params, reach2, rough,
+        V = kernels.energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough,
                                   force, tau_r)
-        res, ff, P = _residual_power(force, tau_r, vel)
+        res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
 
@@ -249,10 +271,14 @@ class Workspace:
         dt_max = self.dt_limit(surface)
         return np.array([fire.tol, fire.max_iter, dt_max, min(fire.dt_min, dt_max),
                          fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha,
-                         1.0 / fire.inertia])
+                         1.0 / fire.inertia, 0.0])
 
-    def minimise(self, surface: Surface | None = None) -> FireResult:
+    def minimise(self, surface: Surface | None = None, floor: float = 0.0) -> FireResult:
         """Minimise V from the current state with FIRE (velocities start at rest).
+
+        With ``floor`` > 0, FIRE stops (status BELOW_FLOOR, not converged) as soon
+        as V < floor: FIRE from rest never raises V, so the minimum it would
+        reach from the stopping point lies below the floor too.
 
         A rough minimum is confirmed on a freshly built pair list, whose angles
         come straight from atan2 (as in ``model.evaluate``); FIRE goes on from
@@ -261,6 +287,7 @@ class Workspace:
         surface = surface or self.surface
         fire = self.fire
         c = self.fire_constants(surface)
+        c[10] = floor
         st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0])
         self.vel[:] = 0.0

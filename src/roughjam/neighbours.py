@@ -10,7 +10,9 @@ cells per side fall back to the O(N^2) loop over all pairs.
 
 With each pair the list stores its direction at build time, (cos, sin) of
 theta_ref = atan2(d_y, d_x), so that the rough kernel needs only the small
-angle turned since then (``kernels.pair_angle``), not a full atan2.
+angle turned since then (``kernels.pair_angle``), not a full atan2, and its
+periodic image shift s = L round((x_j - x_i) / L), so that until the next build
+the minimum-image separation is d = x_j - x_i - s without any branch.
 """
 from __future__ import annotations
 
@@ -48,8 +50,9 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
 
 @nb.njit(cache=True)
 def pair_directions(pos, L, pairs, count, dirs, rank):
-    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set dirs[k] = (cos, sin, theta_ref)
-    of its minimum-image d = x_j - x_i.
+    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set
+    dirs[k] = (cos, sin, theta_ref, s_x, s_y): the direction of its minimum-image
+    d = x_j - x_i - s and the image shift s = L round((x_j - x_i) / L).
 
     ``rank`` is the particles' index in the caller's order, so that a workspace that
     stores them permuted computes every theta_ij exactly as ``model.evaluate`` does.
@@ -61,12 +64,14 @@ def pair_directions(pos, L, pairs, count, dirs, rank):
             pairs[k, 0], pairs[k, 1] = i, j
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
-        dx -= L * round(dx / L)
-        dy -= L * round(dy / L)
-        theta = math.atan2(dy, dx)
+        sx = L * round(dx / L)
+        sy = L * round(dy / L)
+        theta = math.atan2(dy - sy, dx - sx)
         dirs[k, 0] = math.cos(theta)
         dirs[k, 1] = math.sin(theta)
         dirs[k, 2] = theta
+        dirs[k, 3] = sx
+        dirs[k, 4] = sy
 
 
 @nb.njit(cache=True)
@@ -143,7 +148,7 @@ class PairList:
     """A Verlet list of a configuration, grown on demand.
 
     ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``dirs[:count]`` their
-    directions at the last build (see ``pair_directions``), ``ref`` the
+    directions and image shifts at the last build (see ``pair_directions``), ``ref`` the
     positions then.  ``skin`` defaults to a tenth of the smallest radius.
     """
 
@@ -152,7 +157,7 @@ class PairList:
         self.skin = skin
         self.rank = np.arange(n_particles) if rank is None else np.asarray(rank, np.int64)
         self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
-        self.dirs = np.zeros((len(self.pairs), 3))
+        self.dirs = np.zeros((len(self.pairs), 5))
         self.ref = np.zeros((n_particles, 2))
         self.count = 0
 
@@ -164,4 +169,4 @@ class PairList:
             if self.count <= len(self.pairs):
                 return
             self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)
-            self.dirs = np.zeros((len(self.pairs), 3))
+            self.dirs = np.zeros((len(self.pairs), 5))

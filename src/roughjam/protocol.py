@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from .analysis import Analysis, analyse
-from .minimiser import FireParams, Workspace
+from .minimiser import BELOW_FLOOR, FireParams, Workspace
 from .model import Configuration, Surface
 from .profiles import smooth_disks
 
@@ -38,6 +38,10 @@ class JamParams:
     dphi_min          -- the jam fails when |dphi| falls below this
     max_steps         -- the jam fails after this many compression/decompression steps
     rattler_threshold -- particles with fewer contacts are rattlers (2; 3 is usual at mu = 0)
+    stop_below_window -- stop a minimisation as soon as V/N < v_low: its verdict (below
+                         the window) is then known, since FIRE from rest does not climb.
+                         False runs every minimisation to FIRE's tolerance, as the paper
+                         words it; the jammed packing is fully minimised either way
     """
 
     N: int = 128
@@ -50,6 +54,7 @@ class JamParams:
     dphi_min: float = 1e-15
     max_steps: int = 100_000
     rattler_threshold: int = 2
+    stop_below_window: bool = True
 
     def __post_init__(self):
         def bad(name, allowed):
@@ -57,6 +62,10 @@ class JamParams:
 
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.type in ("bool", bool):
+                if not isinstance(v, bool):
+                    bad(f.name, "true or false")
+                continue
             want_int = f.type in ("int", int)
             if isinstance(v, bool) or not isinstance(v, int if want_int else (int, float)):
                 bad(f.name, "an integer" if want_int else "a number")
@@ -151,6 +160,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     iterations, steps, flips = res.iterations, 0, 0
     rad2 = float(np.sum(ws.radii**2))
     phi, dphi = ws.phi, params.dphi
+    floor = params.v_low * params.N if params.stop_below_window else 0.0
 
     def end(status, reason=""):
         analysis = analyse(ws.config, surface, params.rattler_threshold) if status == "jammed" else None
@@ -169,10 +179,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
             return end("failed", f"box_length {L:.4g} at phi={phi:.4f} is below "
                                  f"{ws.min_box_length:.4g}, too small for N={params.N}")
         ws.set_box(L)
-        res = ws.minimise()
+        res = ws.minimise(floor=floor)
         iterations += res.iterations
         steps += 1
-        if not res.converged:
+        if not (res.converged or res.status == BELOW_FLOOR):
             return end("failed", f"FIRE {res.message} at phi={phi:.10f} "
                                  f"(max residual {res.max_residual:.3g})")
         e = res.energy / params.N

@@ -72,9 +72,16 @@ def save_packing(path: str | os.PathLike, packing: Packing) -> Path:
     return path
 
 
+# Fields added after the first file format, with the value files without them were made with.
+LEGACY = {"stop_below_window": False}
+
+
 def _attrs(a, cls, prefix=""):
     out = {}
     for k in fields(cls):
+        if prefix + k.name not in a and k.name in LEGACY:
+            out[k.name] = LEGACY[k.name]
+            continue
         v = a[prefix + k.name]
         out[k.name] = v.item() if isinstance(v, np.generic) else v
     return cls(**out)
