@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 
 from roughjam import Configuration, Surface, contacts, evaluate, smooth_disks
+from roughjam import kernels
 from roughjam.kernels import overlap
+from roughjam.neighbours import PairList
 
 from conftest import random_configuration
 
@@ -167,3 +169,39 @@ def test_box_too_small_for_minimum_image_rejected():
     c = Configuration(np.zeros((2, 2)) + [[0, 0], [1, 1]], np.zeros(2), [0.5, 0.7], 2.5)
     with pytest.raises(ValueError, match="^box_length must exceed"):
         evaluate(c, smooth_disks())
+
+
+@pytest.mark.parametrize("turn", [0.01, 0.3, 1.9], ids=["series", "atan2", "reversed"])
+def test_stale_pair_table_gives_the_fresh_forces(turn):
+    """Between list builds the kernel turns theta by the series or, beyond T_MAX, atan2."""
+    s = Surface(n=100, mu=0.5, eps=0.1)
+    rad, L, u = np.array([0.5, 0.7]), 10.0, np.array([0.3, -0.2])
+    pos = np.array([[5.0, 5.0], [6.19, 5.0]])
+    plist = PairList(2, 1 + s.max_f, 0.1)
+    plist.build(pos.copy(), rad, L)
+    moved = pos.copy()
+    moved[1] = pos[0] + 1.19 * np.array([np.cos(turn), np.sin(turn)])
+    force, tau_r = np.zeros((2, 2)), np.zeros(2)
+    V = kernels.energy_forces(moved, u, rad, plist.pairs, plist.table, plist.count, s.params,
+                              True, force, tau_r)
+    fresh = evaluate(Configuration(moved, u, rad, L), s)
+    assert fresh.energy > 0
+    assert V == pytest.approx(fresh.energy, rel=1e-12)
+    assert np.allclose(force, fresh.forces, rtol=1e-10, atol=0)
+    assert np.allclose(tau_r * rad, fresh.torques, rtol=1e-10, atol=0)
+
+
+def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
+    s = Surface(n=10000, mu=1.0, eps=0.01)
+    skin = 0.1
+    plist = PairList(config.N, 1 + s.max_f, skin)
+    pos = config.positions.copy()
+    plist.build(pos, config.radii, config.box_length)
+    step = np.random.default_rng(1).normal(size=pos.shape)
+    moved = pos + 0.49 * skin * step / np.linalg.norm(step, axis=1).max()
+    force, tau_r = np.zeros_like(pos), np.zeros(config.N)
+    V = kernels.energy_forces(moved, config.angles, config.radii, plist.pairs, plist.table,
+                              plist.count, s.params, True, force, tau_r)
+    fresh = evaluate(Configuration(moved, config.angles, config.radii, config.box_length), s)
+    assert V == pytest.approx(fresh.energy, rel=1e-10)
+    assert np.abs(force - fresh.forces).max() <= 1e-9 * np.abs(fresh.forces).max()

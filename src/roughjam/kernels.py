@@ -64,46 +64,42 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
 
 
 @nb.njit(cache=True, inline="always")
-def separation(i, j, k, pos, dirs):
+def separation(i, j, k, pos, table):
     """Minimum-image d = x_j - x_i - s_k and r^2, s_k the image shift of pair k at build."""
-    dx = pos[j, 0] - pos[i, 0] - dirs[k, 3]
-    dy = pos[j, 1] - pos[i, 1] - dirs[k, 4]
+    dx = pos[j, 0] - pos[i, 0] - table[3, k]
+    dy = pos[j, 1] - pos[i, 1] - table[4, k]
     return dx, dy, dx * dx + dy * dy
 
 
-T_MAX = 0.125           # |t| <= T_MAX: 9 terms of the atan series, remainder < 4e-18
+T_MAX = 0.125           # |t| <= T_MAX: 9 terms of the atan series, remainder < 4e-19
 
 
 @nb.njit(cache=True, inline="always")
-def pair_angle(dx, dy, c, s, theta_ref):
-    """theta = atan2(d_y, d_x) from the direction (c, s) = (cos, sin) theta_ref at list build.
+def atan_series(t):
+    """atan(t) = sum_k (-1)^k t^(2k+1)/(2k+1), k < 9, by Estrin's scheme.
 
-    theta = theta_ref + atan(t), t = (c d_y - s d_x)/(c d_x + s d_y), with the
-    Taylor series atan(t) = sum_k (-1)^k t^(2k+1)/(2k+1), k < 9, evaluated by
-    Estrin's scheme; exact to rounding for |t| <= 0.125 (a turn of 7 degrees
-    since the build, more than a skin allows at contact); beyond it, atan2.
+    Exact to rounding for |t| <= T_MAX = 0.125.  The pair angle is
+    theta = theta_ref + atan(t), t = (c d_y - s d_x)/(c d_x + s d_y), with
+    (c, s) = (cos, sin) theta_ref stored at the list build: a turn of 7 degrees
+    since then, more than a skin allows at contact; beyond it the kernel uses atan2.
     """
-    dot = c * dx + s * dy
-    t = (c * dy - s * dx) / dot
-    if not (dot > 0.0 and abs(t) <= T_MAX):
-        return math.atan2(dy, dx)
     z = t * t
     z2 = z * z
     z4 = z2 * z2
     q0 = (1.0 - z / 3.0) + z2 * (1.0 / 5.0 - z / 7.0)
     q1 = (1.0 / 9.0 - z / 11.0) + z2 * (1.0 / 13.0 - z / 15.0)
-    return theta_ref + t * (q0 + z4 * (q1 + z4 / 17.0))
+    return t * (q0 + z4 * (q1 + z4 / 17.0))
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, rad, pairs, dirs, npairs, force):
+def energy_forces_smooth(pos, rad, pairs, table, npairs, force):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
     force[:] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r2 = separation(i, j, k, pos, dirs)
-        R = rad[i] + rad[j]
+        dx, dy, r2 = separation(i, j, k, pos, table)
+        R = table[5, k]
         if r2 >= R * R:
             continue
         r = math.sqrt(r2)
@@ -117,42 +113,83 @@ def energy_forces_smooth(pos, rad, pairs, dirs, npairs, force):
     return V
 
 
+@nb.njit(cache=True, inline="always")
+def rough_pair(dx, dy, R, a, theta, params):
+    """(F_x, F_y, g, v) of one pair: the force F_j = -F_i, g = -h f'(omega) (so that
+    tau_i / R_i and tau_j / R_j both gain g) and v = h^2 / 2, with h = min(h_ij, 0).
+
+    ``a`` = (R_i u_i + R_j u_j) / R, so omega = a - theta.
+    F_j = -h dh/dx_j = -h (n - (R f'/r) t).
+    """
+    f, fp, _ = triangle_kernel(a - theta, params)
+    r = math.sqrt(dx * dx + dy * dy)
+    h = min(r - R + R * f, 0.0)
+    inv_r = 1.0 / r
+    c_n = -h * inv_r
+    c_t = h * R * fp * inv_r * inv_r
+    return c_n * dx - c_t * dy, c_n * dy + c_t * dx, -h * fp, 0.5 * h * h
+
+
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, pairs, dirs, npairs, params, reach2, force, tau_r):
+def _gather_rough(pos, u, rad, pairs, table, npairs):
+    """Rows 6-8 of the pair table: d_x, d_y and R_i u_i + R_j u_j."""
+    for k in range(npairs):
+        i, j = pairs[k, 0], pairs[k, 1]
+        dx, dy, _ = separation(i, j, k, pos, table)
+        table[6, k] = dx
+        table[7, k] = dy
+        table[8, k] = rad[i] * u[i] + rad[j] * u[j]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _rough_terms(table, npairs, params):
+    """Rows 9-13 of the pair table: F_x, F_y, g, v of every pair and 1 where the angle
+    series holds (0: the pair needs atan2).  No branches and contiguous rows, so
+    that the compiler vectorises it; ``error_model="numpy"`` lets a bad lane give
+    inf/nan instead of raising (such lanes are flagged 0 and recomputed).
+    ``params`` is copied into a tuple first, so that it cannot alias ``table``."""
+    p = (params[0], params[1], params[2], params[3], params[4], params[5])
+    for k in range(npairs):
+        c, s, dx, dy, R = table[0, k], table[1, k], table[6, k], table[7, k], table[5, k]
+        dot = c * dx + s * dy
+        t = (c * dy - s * dx) / dot
+        fx, fy, g, v = rough_pair(dx, dy, R, table[8, k] / R, table[2, k] + atan_series(t), p)
+        table[9, k] = fx
+        table[10, k] = fy
+        table[11, k] = g
+        table[12, k] = v
+        table[13, k] = 1.0 if (dot > 0.0 and abs(t) <= T_MAX) else 0.0
+
+
+@nb.njit(cache=True)
+def energy_forces_rough(pos, u, rad, pairs, table, npairs, params, force, tau_r):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
-    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch;
-    pairs beyond r^2 = reach2 (R_i + R_j)^2 are skipped before any sqrt or atan2.
+    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch.
+    Three passes over the pair table (``neighbours.TABLE_ROWS``): gather each
+    pair's geometry, evaluate every pair at once (``_rough_terms``, vectorised),
+    scatter to the particles.
     """
-    force[:] = 0.0
-    tau_r[:] = 0.0
+    _gather_rough(pos, u, rad, pairs, table, npairs)
+    _rough_terms(table, npairs, params)
+    for i in range(force.shape[0]):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+        tau_r[i] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r2 = separation(i, j, k, pos, dirs)
-        R = rad[i] + rad[j]
-        if r2 >= reach2 * R * R:
-            continue
-        r = math.sqrt(r2)
-        theta = pair_angle(dx, dy, dirs[k, 0], dirs[k, 1], dirs[k, 2])
-        omega = (rad[i] * u[i] + rad[j] * u[j]) / R - theta
-        f, fp, _ = triangle_kernel(omega, params)
-        h = r - R + R * f
-        if h >= 0.0:
-            continue
-        V += 0.5 * h * h
-        # F_j = -h dh/dx_j = -h (n - (R f'/r) t); F_i = -F_j
-        inv_r = 1.0 / r
-        a = -h * inv_r
-        b = h * R * fp * inv_r * inv_r
-        fx = a * dx - b * dy
-        fy = a * dy + b * dx
+        if table[13, k] == 1.0:
+            fx, fy, g, v = table[9, k], table[10, k], table[11, k], table[12, k]
+        else:
+            dx, dy, R = table[6, k], table[7, k], table[5, k]
+            fx, fy, g, v = rough_pair(dx, dy, R, table[8, k] / R, math.atan2(dy, dx), params)
+        V += v
         force[j, 0] += fx
         force[j, 1] += fy
         force[i, 0] -= fx
         force[i, 1] -= fy
-        g = -h * fp
         tau_r[i] += g
         tau_r[j] += g
     return V
@@ -186,10 +223,9 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough, force, tau_r):
+def energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force, tau_r):
     """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, pairs, dirs, npairs, params, reach2, force,
-                                   tau_r)
+        return energy_forces_rough(pos, u, rad, pairs, table, npairs, params, force, tau_r)
     tau_r[:] = 0.0
-    return energy_forces_smooth(pos, rad, pairs, dirs, npairs, force)
+    return energy_forces_smooth(pos, rad, pairs, table, npairs, force)

@@ -118,7 +118,7 @@ def _residual_power(force, tau_r, vel, inv_inertia):
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, ref, rank, vel,
+def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank, vel,
               force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V < floor.
 
@@ -137,10 +137,9 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, 
     floor = c[10]
     dt, alpha, n_pos, it, npairs = st[0], st[1], st[2], st[3], int(st[4])
     N = pos.shape[0]
-    reach2 = reach * reach
     half_skin2 = 0.25 * skin * skin
-    V = kernels.energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough,
-                              force, tau_r)
+    V = kernels.energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force,
+                              tau_r)
     res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
     status = CONVERGED
     while res >= tol:
@@ -188,12 +187,12 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, dirs, 
             moved2 = max(moved2, d2)
         it += 1
         if moved2 > half_skin2:
-            npairs = build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref, rank)
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank)
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, pairs, dirs, npairs, params, reach2, rough,
-                                  force, tau_r)
+        V = kernels.energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force,
+                                  tau_r)
         res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
     return status
@@ -295,7 +294,7 @@ class Workspace:
         rough = not surface.smooth
         while True:
             status = fire_loop(self.pos, self.u, self.radii, inv_rad, self.L, surface.params,
-                               rough, self.reach, self.skin, self.plist.pairs, self.plist.dirs,
+                               rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
                                self.plist.ref, self.plist.rank, self.vel, self.force,
                                self.tau_r, st, c)
             stale = not np.array_equal(self.pos, self.plist.ref)

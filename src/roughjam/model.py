@@ -126,9 +126,8 @@ def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     pos, plist, reach = _pair_list(config, surface)
     force = np.zeros((config.N, 2))
     tau_r = np.zeros(config.N)
-    V = kernels.energy_forces(pos, config.angles, config.radii, plist.pairs, plist.dirs,
-                              plist.count, surface.params, reach**2, not surface.smooth, force,
-                              tau_r)
+    V = kernels.energy_forces(pos, config.angles, config.radii, plist.pairs, plist.table,
+                              plist.count, surface.params, not surface.smooth, force, tau_r)
     return Evaluation(float(V), force, tau_r * config.radii)
 
 

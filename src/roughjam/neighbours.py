@@ -8,11 +8,13 @@ minimiser checks that and rebuilds.  Building costs O(N) with a cell list of
 cells no smaller than the largest list range; boxes with fewer than three
 cells per side fall back to the O(N^2) loop over all pairs.
 
-With each pair the list stores its direction at build time, (cos, sin) of
-theta_ref = atan2(d_y, d_x), so that the rough kernel needs only the small
-angle turned since then (``kernels.pair_angle``), not a full atan2, and its
-periodic image shift s = L round((x_j - x_i) / L), so that until the next build
-the minimum-image separation is d = x_j - x_i - s without any branch.
+With each pair the list keeps a column of ``table`` (rows in ``TABLE_ROWS``):
+its direction at build time, (cos, sin) of theta_ref = atan2(d_y, d_x), so
+that the rough kernel needs only the small angle turned since then
+(``kernels.atan_series``), not a full atan2; its periodic image shift
+s = L round((x_j - x_i) / L), so that until the next build the minimum-image
+separation is d = x_j - x_i - s without any branch; R = R_i + R_j; and rows of
+scratch space where the rough kernel gathers and evaluates the pairs.
 """
 from __future__ import annotations
 
@@ -48,11 +50,22 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
     return count
 
 
+# rows of the pair table: set at build | gathered per evaluation | evaluated per pair
+TABLE_ROWS = ("cos", "sin", "theta_ref", "s_x", "s_y", "R",
+              "d_x", "d_y", "R_i u_i + R_j u_j",
+              "F_x", "F_y", "g", "v", "series_ok")
+
+
+def pair_table(n_pairs: int) -> np.ndarray:
+    """An empty pair table for ``n_pairs`` pairs (one column each)."""
+    return np.zeros((len(TABLE_ROWS), n_pairs))
+
+
 @nb.njit(cache=True)
-def pair_directions(pos, L, pairs, count, dirs, rank):
-    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set
-    dirs[k] = (cos, sin, theta_ref, s_x, s_y): the direction of its minimum-image
-    d = x_j - x_i - s and the image shift s = L round((x_j - x_i) / L).
+def pair_directions(pos, rad, L, pairs, count, table, rank):
+    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set rows 0-5 of its column:
+    (cos, sin, theta_ref) of its minimum-image d = x_j - x_i - s, the image shift
+    s = L round((x_j - x_i) / L) and R = R_i + R_j.
 
     ``rank`` is the particles' index in the caller's order, so that a workspace that
     stores them permuted computes every theta_ij exactly as ``model.evaluate`` does.
@@ -67,16 +80,17 @@ def pair_directions(pos, L, pairs, count, dirs, rank):
         sx = L * round(dx / L)
         sy = L * round(dy / L)
         theta = math.atan2(dy - sy, dx - sx)
-        dirs[k, 0] = math.cos(theta)
-        dirs[k, 1] = math.sin(theta)
-        dirs[k, 2] = theta
-        dirs[k, 3] = sx
-        dirs[k, 4] = sy
+        table[0, k] = math.cos(theta)
+        table[1, k] = math.sin(theta)
+        table[2, k] = theta
+        table[3, k] = sx
+        table[4, k] = sy
+        table[5, k] = rad[i] + rad[j]
 
 
 @nb.njit(cache=True)
-def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref, rank):
-    """Wrap ``pos``, fill ``pairs`` and ``dirs``, copy ``pos`` into ``ref``; return the count.
+def build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank):
+    """Wrap ``pos``, fill ``pairs`` and ``table``, copy ``pos`` into ``ref``; return the count.
 
     ``reach = 1 + max f``.  If the count exceeds ``len(pairs)`` the list is
     incomplete: the caller must enlarge it and build again.
@@ -85,7 +99,7 @@ def build_pairs(pos, rad, L, reach, skin, pairs, dirs, ref, rank):
     ref[:, :] = pos
     count = _fill_pairs(pos, rad, L, reach, skin, pairs)
     if count <= pairs.shape[0]:
-        pair_directions(pos, L, pairs, count, dirs, rank)
+        pair_directions(pos, rad, L, pairs, count, table, rank)
     return count
 
 
@@ -147,9 +161,9 @@ def brute_force_pairs(pos, rad, L, reach):
 class PairList:
     """A Verlet list of a configuration, grown on demand.
 
-    ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``dirs[:count]`` their
-    directions and image shifts at the last build (see ``pair_directions``), ``ref`` the
-    positions then.  ``skin`` defaults to a tenth of the smallest radius.
+    ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``table[:, :count]`` their
+    columns (``TABLE_ROWS``; directions and image shifts at the last build, see
+    ``pair_directions``), ``ref`` the positions then.  ``skin`` defaults to a tenth of the smallest radius.
     """
 
     def __init__(self, n_particles: int, reach: float, skin: float, rank=None):
@@ -157,16 +171,16 @@ class PairList:
         self.skin = skin
         self.rank = np.arange(n_particles) if rank is None else np.asarray(rank, np.int64)
         self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
-        self.dirs = np.zeros((len(self.pairs), 5))
+        self.table = pair_table(len(self.pairs))
         self.ref = np.zeros((n_particles, 2))
         self.count = 0
 
     def build(self, pos: np.ndarray, rad: np.ndarray, L: float) -> None:
         """Rebuild from ``pos`` (wrapped in place), enlarging the list if needed."""
         while True:
-            self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.dirs,
+            self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.table,
                                      self.ref, self.rank)
             if self.count <= len(self.pairs):
                 return
             self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)
-            self.dirs = np.zeros((len(self.pairs), 5))
+            self.table = pair_table(len(self.pairs))
