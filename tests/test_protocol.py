@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from roughjam import Surface, evaluate, smooth_disks
+from roughjam import FireParams, Surface, evaluate, smooth_disks
 from roughjam.analysis import analyse, find_rattlers
 from roughjam.protocol import JamParams, jam
 
@@ -65,7 +65,6 @@ def test_rough_packing_obeys_counting_bounds(rough):
 
 
 def test_failed_jam_is_reported_not_a_packing():
-    from roughjam import FireParams
     p = jam(smooth_disks(), JamParams(N=32), seed=0, fire=FireParams(max_iter=3))
     assert p.status == "failed" and "FIRE" in p.reason and p.analysis is None
     p = jam(smooth_disks(), JamParams(N=32, max_steps=10), seed=0)
@@ -99,34 +98,25 @@ def test_invalid_protocol_parameters_rejected(kw):
         JamParams(**kw)
 
 
-def test_tuned_time_step_keeps_the_physics():
-    """The corner-curvature bound on dt changes the path, not the distributions."""
-    from roughjam import FireParams
-
-    s = Surface(n=10000, mu=1.0, eps=0.01)
-    runs = {}
-    for name, fire in (("tuned", FireParams()), ("plain", FireParams(h_ref=1e-300))):
-        ms = [jam(s, JamParams(N=16), seed=k, fire=fire).analysis.measurements for k in range(10)]
-        runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
-    for q in ("phi_J", "z_J", "n_m"):
-        a, b = runs["tuned"][q], runs["plain"][q]
-        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
-        assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q
+PLAIN_FIRE = FireParams(dt_start=0.1, h_ref=1e-300)   # no warm dt, no corner bound on dt
 
 
 @pytest.mark.parametrize("surface, N", [(smooth_disks(), 32), (Surface(n=10000, mu=1.0, eps=0.01), 16)],
                          ids=["frictionless", "n=1e4 mu=1 eps=0.01"])
-def test_stopping_below_the_window_keeps_the_physics(surface, N):
-    """Ending unjammed minimisations at V/N < v_low changes the path, not the distributions."""
+def test_speed_ups_keep_the_physics(surface, N):
+    """The defaults (full first step, corner-curvature dt bound, unjammed minimisations
+    stopped below the window) against plain FIRE run to tolerance at every step: over 10
+    seeds the means of phi_J, z_J and n_m agree within 3 standard errors."""
     runs, iterations = {}, {}
-    for stop in (True, False):
-        ps = [jam(surface, JamParams(N=N, stop_below_window=stop), seed=k) for k in range(10)]
+    for name, params, fire in (("fast", JamParams(N=N), FireParams()),
+                               ("plain", JamParams(N=N, stop_below_window=False), PLAIN_FIRE)):
+        ps = [jam(surface, params, seed=k, fire=fire) for k in range(10)]
         assert all(p.jammed for p in ps)
         ms = [p.analysis.measurements for p in ps]
-        runs[stop] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
-        iterations[stop] = sum(p.fire_iterations for p in ps)
-    assert iterations[True] < iterations[False]
+        runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
+        iterations[name] = sum(p.fire_iterations for p in ps)
+    assert iterations["fast"] < iterations["plain"]
     for q in ("phi_J", "z_J", "n_m"):
-        a, b = runs[True][q], runs[False][q]
+        a, b = runs["fast"][q], runs["plain"][q]
         se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
         assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q

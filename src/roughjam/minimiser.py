@@ -32,7 +32,9 @@ class FireParams:
 
     tol        -- convergence threshold on max_i |F_i|^2 + (tau_i/R_i)^2
     max_iter   -- iteration cap of one minimisation
-    dt_start, dt_max, dt_min -- time steps; dt_max is divided by sqrt(k / k_0), the
+    dt_start, dt_max, dt_min -- time steps (every minimisation starts at min(dt_start,
+                  the dt_max limit): a compression step starts from a relaxed state,
+                  so the full step is safe); dt_max is divided by sqrt(k / k_0), the
                   estimated stiffness of the stiffest mode relative to a normal contact,
                   k / k_0 = 1 + mu^2 + h_ref mu n / (2 pi eps R_min) (``dt_limit``)
     h_ref      -- the overlap at which the corner curvature of the profile is estimated
@@ -44,7 +46,7 @@ class FireParams:
 
     tol: float = 1e-25
     max_iter: int = 1_000_000
-    dt_start: float = 0.1
+    dt_start: float = 0.4
     dt_max: float = 0.4
     dt_min: float = 1e-4
     n_delay: int = 5
