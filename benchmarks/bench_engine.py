@@ -17,10 +17,10 @@ SURFACES = {"frictionless": rj.smooth_disks(),
 
 
 @nb.njit
-def repeat(n, pos, u, rad, pairs, table, count, params, rough, force, tau_r):
+def repeat(n, pos, u, rad, L, pairs, table, count, params, rough, force, tau_r):
     V = 0.0
     for _ in range(n):
-        V += kernels.energy_forces(pos, u, rad, pairs, table, count, params, rough, force, tau_r)
+        V += kernels.energy_forces(pos, u, rad, L, pairs, table, count, params, rough, force, tau_r)
     return V
 
 
@@ -35,7 +35,7 @@ def best_of(f, trials=5):
 
 
 def per_eval(ws, s):
-    args = (ws.pos, ws.u, ws.radii, ws.plist.pairs, ws.plist.table, ws.plist.count,
+    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.table, ws.plist.count,
             s.params, not s.smooth, ws.force, ws.tau_r)
     repeat(1, *args)
     n = max(10, 1_000_000 // ws.radii.size)

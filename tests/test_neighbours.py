@@ -47,3 +47,20 @@ def test_rough_pairs_beyond_reference_contact_are_found():
     expected = {tuple(p) for p in brute_force_pairs(np.array(c.positions), c.radii,
                                                     c.box_length, reach)}
     assert {(int(i), int(j)) for i, j in zip(ct.i, ct.j)} <= expected
+
+
+def test_pair_list_kept_through_rescalings_stays_complete():
+    """set_box keeps the list; FIRE rebuilds it once rescaling and moves use up the skin."""
+    from roughjam import Workspace, smooth_disks
+
+    ws = Workspace(random_configuration(N=64, phi=0.7, seed=3), smooth_disks())
+    ws.minimise()
+    kept = 0
+    for factor in [1 - 2e-4] * 20 + [1 + 3e-4] * 5 + [0.95]:
+        ws.set_box(ws.L * factor)
+        ws.minimise()
+        kept += ws.plist.scale != 1.0
+        have = {tuple(sorted(p)) for p in ws.plist.pairs[:ws.plist.count]}
+        want = {tuple(sorted(p)) for p in brute_force_pairs(ws.pos, ws.radii, ws.L, ws.reach)}
+        assert want <= have
+    assert kept > 0 and ws.plist.scale == 1.0

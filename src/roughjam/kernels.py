@@ -64,10 +64,10 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
 
 
 @nb.njit(cache=True, inline="always")
-def separation(i, j, k, pos, table):
-    """Minimum-image d = x_j - x_i - s_k and r^2, s_k the image shift of pair k at build."""
-    dx = pos[j, 0] - pos[i, 0] - table[3, k]
-    dy = pos[j, 1] - pos[i, 1] - table[4, k]
+def separation(i, j, k, pos, table, L):
+    """Minimum-image d = x_j - x_i - m_k L and r^2, m_k the image of pair k at build."""
+    dx = pos[j, 0] - pos[i, 0] - table[3, k] * L
+    dy = pos[j, 1] - pos[i, 1] - table[4, k] * L
     return dx, dy, dx * dx + dy * dy
 
 
@@ -92,13 +92,13 @@ def atan_series(t):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, rad, pairs, table, npairs, force):
+def energy_forces_smooth(pos, rad, L, pairs, table, npairs, force):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
     force[:] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, r2 = separation(i, j, k, pos, table)
+        dx, dy, r2 = separation(i, j, k, pos, table, L)
         R = table[5, k]
         if r2 >= R * R:
             continue
@@ -131,11 +131,11 @@ def rough_pair(dx, dy, R, a, theta, params):
 
 
 @nb.njit(cache=True)
-def _gather_rough(pos, u, rad, pairs, table, npairs):
+def _gather_rough(pos, u, rad, L, pairs, table, npairs):
     """Rows 6-8 of the pair table: d_x, d_y and R_i u_i + R_j u_j."""
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        dx, dy, _ = separation(i, j, k, pos, table)
+        dx, dy, _ = separation(i, j, k, pos, table, L)
         table[6, k] = dx
         table[7, k] = dy
         table[8, k] = rad[i] * u[i] + rad[j] * u[j]
@@ -162,7 +162,7 @@ def _rough_terms(table, npairs, params):
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, pairs, table, npairs, params, force, tau_r):
+def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau_r):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
@@ -171,7 +171,7 @@ def energy_forces_rough(pos, u, rad, pairs, table, npairs, params, force, tau_r)
     pair's geometry, evaluate every pair at once (``_rough_terms``, vectorised),
     scatter to the particles.
     """
-    _gather_rough(pos, u, rad, pairs, table, npairs)
+    _gather_rough(pos, u, rad, L, pairs, table, npairs)
     _rough_terms(table, npairs, params)
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
@@ -223,9 +223,9 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force, tau_r):
+def energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force, tau_r):
     """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, pairs, table, npairs, params, force, tau_r)
+        return energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau_r)
     tau_r[:] = 0.0
-    return energy_forces_smooth(pos, rad, pairs, table, npairs, force)
+    return energy_forces_smooth(pos, rad, L, pairs, table, npairs, force)

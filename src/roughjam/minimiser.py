@@ -19,7 +19,7 @@ import numpy as np
 
 from . import kernels
 from .model import Configuration, Surface, check_box
-from .neighbours import PairList, build_pairs
+from .neighbours import PairList, build_pairs, displacement_limit, max_displacement2
 
 CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR = 0, 1, 2, 3, 4
 MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached",
@@ -120,16 +120,19 @@ def _residual_power(force, tau_r, vel, inv_inertia):
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank, vel,
-              force, tau_r, st, c):
+def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank,
+              angles, vel, force, tau_r, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V < floor.
 
     One step: adapt dt and alpha from P = F.v (on P <= 0 step back by dt v / 2 and
     stop), kick v += dt a, mix v = (1 - alpha) v + alpha |v| F / |F|, drift
     x += dt v.  Kick and mix are one pass, with |v + dt a|^2 from the sums of
     ``_residual_power``.
-    ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual]`` is read
-    and written, so a call interrupted by a full list resumes exactly.
+    The pair list is rebuilt whenever a particle has moved beyond
+    ``neighbours.displacement_limit`` since the build (also before the first step).
+    ``st = [dt, alpha, n_pos, iterations, npairs, energy, max_residual, scale]`` is
+    read and written, so a call interrupted by a full list resumes exactly; ``scale``
+    is the pair list's rescaling since its build.
     ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
     1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V < floor.
     ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
@@ -137,14 +140,23 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
     n_delay, f_inc, f_dec, a0, f_alpha, inv_inertia = c[4], c[5], c[6], c[7], c[8], c[9]
     floor = c[10]
-    dt, alpha, n_pos, it, npairs = st[0], st[1], st[2], st[3], int(st[4])
+    dt, alpha, n_pos, it, npairs, scale = st[0], st[1], st[2], st[3], int(st[4]), st[7]
     N = pos.shape[0]
-    half_skin2 = 0.25 * skin * skin
-    V = kernels.energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force,
-                              tau_r)
-    res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
     status = CONVERGED
-    while res >= tol:
+    limit = displacement_limit(rad, reach, skin, scale)
+    if limit <= 0.0 or max_displacement2(pos, ref, scale) > limit * limit:
+        npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+        scale, limit = 1.0, 0.5 * skin
+        if npairs > pairs.shape[0]:
+            status = LIST_FULL
+    if status == CONVERGED:
+        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force,
+                                  tau_r)
+    else:
+        V = math.inf
+    res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
+    limit2 = limit * limit
+    while res >= tol and status == CONVERGED:
         if not (math.isfinite(V) and math.isfinite(res)):
             status = NOT_FINITE
             break
@@ -185,18 +197,20 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
             pos[i, 0] += dt * vx
             pos[i, 1] += dt * vy
             u[i] += dt * vt * inv_rad[i]
-            d2 = (pos[i, 0] - ref[i, 0]) ** 2 + (pos[i, 1] - ref[i, 1]) ** 2
+            d2 = (pos[i, 0] - scale * ref[i, 0]) ** 2 + (pos[i, 1] - scale * ref[i, 1]) ** 2
             moved2 = max(moved2, d2)
         it += 1
-        if moved2 > half_skin2:
-            npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank)
+        if moved2 > limit2:
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+            scale, limit2 = 1.0, 0.25 * skin * skin
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, pairs, table, npairs, params, rough, force,
+        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force,
                                   tau_r)
         res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
-    st[0], st[1], st[2], st[3], st[4], st[5], st[6] = dt, alpha, n_pos, it, npairs, V, res
+    st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
+                                                              res, scale)
     return status
 
 
@@ -226,10 +240,15 @@ class Workspace:
         self.L = config.box_length
         self.skin = fire.skin * float(self.radii.min())
         self.reach = check_box(config, surface, self.skin)
-        self.plist = PairList(config.N, self.reach, self.skin, rank=self.order)
+        self.plist = PairList(config.N, self.reach, self.skin, rank=self.order,
+                              angles=not surface.smooth)
         self.vel = np.zeros((config.N, 3))
         self.force = np.zeros((config.N, 2))
         self.tau_r = np.zeros(config.N)
+        self.inv_rad = 1.0 / self.radii
+        # the smallest side for which the minimum-image convention holds
+        self.min_box_length = 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
+        self._constants = {}
         self.plist.build(self.pos, self.radii, self.L)
 
     @property
@@ -243,16 +262,16 @@ class Workspace:
     def phi(self) -> float:
         return float(np.pi * np.sum(self.radii**2) / self.L**2)
 
-    @property
-    def min_box_length(self) -> float:
-        """Smallest side for which the minimum-image convention holds."""
-        return 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
-
     def set_box(self, L: float) -> None:
-        """Rescale the box to side L, moving the centres affinely (angles unchanged)."""
-        self.pos *= L / self.L
+        """Rescale the box to side L, moving the centres affinely (angles unchanged).
+
+        The pair list is kept (its ``scale`` records the rescaling); FIRE rebuilds it
+        when the rescaling and the moves since the build have used up the skin.
+        """
+        lam = L / self.L
+        self.pos *= lam
+        self.plist.scale *= lam
         self.L = L
-        self.plist.build(self.pos, self.radii, self.L)
 
     def dt_limit(self, surface: Surface) -> float:
         """dt_max / sqrt(1 + mu^2 + h_ref mu n / (2 pi eps R_min)).
@@ -267,7 +286,13 @@ class Workspace:
         corner = self.fire.h_ref * s.mu * s.n / (2 * math.pi * s.eps * 2 * self.radii.min())
         return self.fire.dt_max / math.sqrt(1.0 + s.mu**2 + corner)
 
-    def fire_constants(self, surface: Surface) -> np.ndarray:
+    def fire_constants(self, surface: Surface) -> tuple:
+        """(FIRE's constants ``c``, the profile's parameters) for ``surface``, computed once."""
+        if surface not in self._constants:
+            self._constants[surface] = (self._fire_constants(surface), surface.params)
+        return self._constants[surface]
+
+    def _fire_constants(self, surface: Surface) -> np.ndarray:
         fire = self.fire
         dt_max = self.dt_limit(surface)
         return np.array([fire.tol, fire.max_iter, dt_max, min(fire.dt_min, dt_max),
@@ -287,25 +312,27 @@ class Workspace:
         """
         surface = surface or self.surface
         fire = self.fire
-        c = self.fire_constants(surface)
+        c, params = self.fire_constants(surface)
         c[10] = floor
         st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
-                       self.plist.count, 0.0, 0.0])
+                       self.plist.count, 0.0, 0.0, self.plist.scale])
         self.vel[:] = 0.0
-        inv_rad = 1.0 / self.radii
         rough = not surface.smooth
+        if rough and not self.plist.angles:
+            self.plist.angles = True
+            self.plist.build(self.pos, self.radii, self.L)
         while True:
-            status = fire_loop(self.pos, self.u, self.radii, inv_rad, self.L, surface.params,
+            status = fire_loop(self.pos, self.u, self.radii, self.inv_rad, self.L, params,
                                rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
-                               self.plist.ref, self.plist.rank, self.vel, self.force,
-                               self.tau_r, st, c)
-            stale = not np.array_equal(self.pos, self.plist.ref)
+                               self.plist.ref, self.plist.rank, self.plist.angles, self.vel,
+                               self.force, self.tau_r, st, c)
+            stale = st[7] != 1.0 or not np.array_equal(self.pos, self.plist.ref)
             if status == LIST_FULL or (status == CONVERGED and rough and stale):
                 self.plist.build(self.pos, self.radii, self.L)
-                st[4] = self.plist.count
+                st[4], st[7] = self.plist.count, 1.0
                 continue
             break
-        self.plist.count = int(st[4])
+        self.plist.count, self.plist.scale = int(st[4]), float(st[7])
         return FireResult(status == CONVERGED, status, MESSAGES[status], int(st[3]),
                           float(st[5]), float(st[6]))
 

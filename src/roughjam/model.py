@@ -116,7 +116,7 @@ def check_box(config: Configuration, surface: Surface, skin: float = 0.0) -> flo
 def _pair_list(config: Configuration, surface: Surface):
     reach = check_box(config, surface)
     pos = np.array(config.positions)
-    plist = PairList(config.N, reach, skin=0.0)
+    plist = PairList(config.N, reach, skin=0.0, angles=not surface.smooth)
     plist.build(pos, config.radii, config.box_length)
     return pos, plist, reach
 
@@ -126,7 +126,8 @@ def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     pos, plist, reach = _pair_list(config, surface)
     force = np.zeros((config.N, 2))
     tau_r = np.zeros(config.N)
-    V = kernels.energy_forces(pos, config.angles, config.radii, plist.pairs, plist.table,
+    V = kernels.energy_forces(pos, config.angles, config.radii, config.box_length, plist.pairs,
+                              plist.table,
                               plist.count, surface.params, not surface.smooth, force, tau_r)
     return Evaluation(float(V), force, tau_r * config.radii)
 

@@ -11,10 +11,17 @@ cells per side fall back to the O(N^2) loop over all pairs.
 With each pair the list keeps a column of ``table`` (rows in ``TABLE_ROWS``):
 its direction at build time, (cos, sin) of theta_ref = atan2(d_y, d_x), so
 that the rough kernel needs only the small angle turned since then
-(``kernels.atan_series``), not a full atan2; its periodic image shift
-s = L round((x_j - x_i) / L), so that until the next build the minimum-image
-separation is d = x_j - x_i - s without any branch; R = R_i + R_j; and rows of
-scratch space where the rough kernel gathers and evaluates the pairs.
+(``kernels.atan_series``), not a full atan2; its periodic image
+m = round((x_j - x_i) / L), so that until the next build the minimum-image
+separation is d = x_j - x_i - m L without any branch, also after the box is
+rescaled; R = R_i + R_j; and rows of scratch space where the rough kernel
+gathers and evaluates the pairs.
+
+An affine rescaling x -> lambda x of the box keeps the list valid: with
+``scale`` = Lambda, the product of the factors since the build, a pair outside
+the list has r >= Lambda (r_c + skin) - 2 max_i |x_i - Lambda x_i^ref|, so the
+list is complete while max_i |x_i - Lambda x_i^ref| <= (skin - (1 - Lambda)
+(r_c + skin)) / 2 (``displacement_limit``), r_c the largest pair range.
 """
 from __future__ import annotations
 
@@ -51,7 +58,7 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
 
 
 # rows of the pair table: set at build | gathered per evaluation | evaluated per pair
-TABLE_ROWS = ("cos", "sin", "theta_ref", "s_x", "s_y", "R",
+TABLE_ROWS = ("cos", "sin", "theta_ref", "m_x", "m_y", "R",
               "d_x", "d_y", "R_i u_i + R_j u_j",
               "F_x", "F_y", "g", "v", "series_ok")
 
@@ -62,10 +69,10 @@ def pair_table(n_pairs: int) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def pair_directions(pos, rad, L, pairs, count, table, rank):
+def pair_directions(pos, rad, L, pairs, count, table, rank, angles):
     """Orient each pair by ``rank`` (rank[i] < rank[j]) and set rows 0-5 of its column:
-    (cos, sin, theta_ref) of its minimum-image d = x_j - x_i - s, the image shift
-    s = L round((x_j - x_i) / L) and R = R_i + R_j.
+    (cos, sin, theta_ref) of its minimum-image d = x_j - x_i - m L (only if
+    ``angles``), the image m = round((x_j - x_i) / L) and R = R_i + R_j.
 
     ``rank`` is the particles' index in the caller's order, so that a workspace that
     stores them permuted computes every theta_ij exactly as ``model.evaluate`` does.
@@ -77,19 +84,20 @@ def pair_directions(pos, rad, L, pairs, count, table, rank):
             pairs[k, 0], pairs[k, 1] = i, j
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
-        sx = L * round(dx / L)
-        sy = L * round(dy / L)
-        theta = math.atan2(dy - sy, dx - sx)
-        table[0, k] = math.cos(theta)
-        table[1, k] = math.sin(theta)
-        table[2, k] = theta
-        table[3, k] = sx
-        table[4, k] = sy
+        mx = round(dx / L)
+        my = round(dy / L)
+        table[3, k] = mx
+        table[4, k] = my
         table[5, k] = rad[i] + rad[j]
+        if angles:
+            theta = math.atan2(dy - my * L, dx - mx * L)
+            table[0, k] = math.cos(theta)
+            table[1, k] = math.sin(theta)
+            table[2, k] = theta
 
 
 @nb.njit(cache=True)
-def build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank):
+def build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles):
     """Wrap ``pos``, fill ``pairs`` and ``table``, copy ``pos`` into ``ref``; return the count.
 
     ``reach = 1 + max f``.  If the count exceeds ``len(pairs)`` the list is
@@ -99,7 +107,7 @@ def build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank):
     ref[:, :] = pos
     count = _fill_pairs(pos, rad, L, reach, skin, pairs)
     if count <= pairs.shape[0]:
-        pair_directions(pos, rad, L, pairs, count, table, rank)
+        pair_directions(pos, rad, L, pairs, count, table, rank, angles)
     return count
 
 
@@ -158,17 +166,36 @@ def brute_force_pairs(pos, rad, L, reach):
     return out
 
 
+@nb.njit(cache=True)
+def displacement_limit(rad, reach, skin, scale):
+    """The largest max_i |x_i - scale x_i^ref| for which the list is complete."""
+    rc = 2.0 * reach * np.max(rad)
+    return 0.5 * (skin - max(0.0, 1.0 - scale) * (rc + skin))
+
+
+@nb.njit(cache=True)
+def max_displacement2(pos, ref, scale):
+    """max_i |x_i - scale x_i^ref|^2."""
+    m = 0.0
+    for i in range(pos.shape[0]):
+        m = max(m, (pos[i, 0] - scale * ref[i, 0]) ** 2 + (pos[i, 1] - scale * ref[i, 1]) ** 2)
+    return m
+
+
 class PairList:
     """A Verlet list of a configuration, grown on demand.
 
     ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``table[:, :count]`` their
     columns (``TABLE_ROWS``; directions and image shifts at the last build, see
-    ``pair_directions``), ``ref`` the positions then.  ``skin`` defaults to a tenth of the smallest radius.
+    ``pair_directions``; the angles only if ``angles``), ``ref`` the positions then
+    and ``scale`` the affine rescaling since (see the module docstring).  ``skin`` defaults to a tenth of the smallest radius.
     """
 
-    def __init__(self, n_particles: int, reach: float, skin: float, rank=None):
+    def __init__(self, n_particles: int, reach: float, skin: float, rank=None, angles=True):
         self.reach = reach
         self.skin = skin
+        self.angles = angles
+        self.scale = 1.0
         self.rank = np.arange(n_particles) if rank is None else np.asarray(rank, np.int64)
         self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
         self.table = pair_table(len(self.pairs))
@@ -179,7 +206,8 @@ class PairList:
         """Rebuild from ``pos`` (wrapped in place), enlarging the list if needed."""
         while True:
             self.count = build_pairs(pos, rad, L, self.reach, self.skin, self.pairs, self.table,
-                                     self.ref, self.rank)
+                                     self.ref, self.rank, self.angles)
+            self.scale = 1.0
             if self.count <= len(self.pairs):
                 return
             self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)
