@@ -55,6 +55,32 @@ def table(results) -> str:
     return "\n".join(lines)
 
 
+BANDS = (0.1, 0.5, 0.6, 0.7, 0.75, 0.8, 0.82, 0.84, 1.0)
+
+
+def profile(name, seed=0, N=128) -> str:
+    """Table: FIRE iterations per band of phi during the compression, then the bisection."""
+    steps = []
+    p = jam(CASES[name], JamParams(N=N), seed, progress=steps.append)
+    first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
+    lines = [f"{name}, seed {seed}: {p.fire_iterations} FIRE iterations, {p.steps} steps, "
+             f"{p.wall_time:.2f} s, phi_J = {steps[-1]['phi']:.5f}", "",
+             "| stage | steps | FIRE iterations | share | per step |", "|---|---|---|---|---|"]
+    total = max(p.fire_iterations, 1)
+
+    def row(label, chunk):
+        its = sum(s["iterations"] for s in chunk)
+        if chunk:
+            lines.append(f"| {label} | {len(chunk)} | {its} | {its / total:.1%} | "
+                         f"{its / len(chunk):.1f} |")
+
+    compression = steps[:first + 1]
+    for lo, hi in zip(BANDS[:-1], BANDS[1:]):
+        row(f"compression, phi in [{lo}, {hi})", [s for s in compression if lo <= s["phi"] < hi])
+    row("bisection", steps[first + 1:])
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)

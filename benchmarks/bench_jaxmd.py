@@ -9,7 +9,10 @@ rest R = 0.7, v(h) = h^2/2 for h = r - R_i - R_j < 0; the same random start
 (dphi = 1e-4, box and centres rescaled affinely), each followed by FIRE until
 max_i |F_i|^2 < 1e-25 (at most 10^6 iterations); dphi -> -dphi/2 when V/N > 1e-16 while
 compressing or V/N < 1e-16 while decompressing; stop when 1e-16 < V/N < 2e-16.  roughjam runs
-``jam(smooth_disks(), JamParams(N), seed)``.  The jax-md side repeats the protocol loop of
+``jam(smooth_disks(), JamParams(N, stop_below_window=False), seed)``, every minimisation to the
+tolerance as the paper words it and as the jax-md side does; the ratio compares these two.  A
+second roughjam column runs its default protocol (``JamParams(N)``: an unjammed minimisation
+stops once V/N < 1e-16), for information: that is not the same algorithm as the jax-md side.  The jax-md side repeats the protocol loop of
 ``roughjam.protocol.jam`` in Python, float for float (same phi and box sequence), and each
 minimisation is one jitted call: ``minimize.fire_descent`` with its default constants, float64
 (jax_enable_x64), stepped inside ``lax.while_loop`` that tests the criterion on every
@@ -290,21 +293,28 @@ def main():
           f"kept across box changes)")
     print()
     hdr = (f"{'seed':>4} {'rj s':>8} {'jaxmd s':>9} {'ratio':>7} {'rj FIRE its':>12} "
-           f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}")
+           f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}"
+           f" {'rj default s':>12} {'its':>8} {'phi_J':>9}")
     print(hdr, flush=True)
     rows = []
+    literal = JamParams(N=a.N, stop_below_window=False)
     for seed in range(a.seeds):
-        p = jam(rj.smooth_disks(), params, seed)
+        p = jam(rj.smooth_disks(), literal, seed)
         r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
+        d = jam(rj.smooth_disks(), params, seed)
+        d_phi = d.analysis.measurements.phi_J if d.jammed else float("nan")
         q = jm.jam(seed)
         row = dict(seed=seed, rj_t=p.wall_time, jm_t=q["wall_time"], rj_it=p.fire_iterations,
-                   jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"])
+                   jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"],
+                   d_t=d.wall_time, d_it=d.fire_iterations, d_phi=d_phi)
         rows.append(row)
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
               f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
-              f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f}", flush=True)
-        for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"])):
+              f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {d.wall_time:>12.2f} "
+              f"{d.fire_iterations:>8} {d_phi:>9.6f}", flush=True)
+        for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"]),
+                                     ("roughjam default", d.status, d.reason)):
             if status != "jammed":
                 print(f"     {name} seed {seed} failed: {reason}", flush=True)
 
@@ -315,12 +325,15 @@ def main():
     print(f"median wall time: roughjam {med('rj_t'):.2f} s, jax-md {med('jm_t'):.2f} s; median ratio "
           f"jax-md/roughjam {statistics.median(r['jm_t'] / r['rj_t'] for r in rows):.1f}")
     print(f"median FIRE iterations: roughjam {med('rj_it'):.0f}, jax-md {med('jm_it'):.0f}")
+    print(f"roughjam's default protocol (unjammed minimisations stop at V/N < v_low; not the jax-md "
+          f"algorithm): median {med('d_t'):.2f} s, {med('d_it'):.0f} FIRE iterations; median ratio "
+          f"jax-md/that {statistics.median(r['jm_t'] / r['d_t'] for r in rows):.1f}")
     print(f"median time per FIRE iteration: roughjam "
           f"{statistics.median(1e6 * r['rj_t'] / r['rj_it'] for r in rows):.2f} us, jax-md "
           f"{statistics.median(1e6 * r['jm_t'] / r['jm_it'] for r in rows):.2f} us")
-    for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi")):
+    for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi"), ("roughjam default", "d_phi")):
         m, se = mean_se([r[k] for r in rows])
-        print(f"phi_J {name:<8}: {m:.6f} +- {se:.6f} (mean +- standard error, "
+        print(f"phi_J {name:<16}: {m:.6f} +- {se:.6f} (mean +- standard error, "
               f"{sum(math.isfinite(r[k]) for r in rows)} jammed of {len(rows)})")
     recompiled = jm.compiled_variants() - n_compiled
     print(f"jax-md recompilations during the timed runs: {recompiled}; neighbour-list reallocations: "

@@ -67,3 +67,9 @@ def test_fire_stops_below_the_floor_and_the_minimum_lies_lower(surface):
     full = ws.minimise()
     assert full.converged and full.energy <= stopped.energy
     assert Workspace(c, surface).minimise(floor=2 * V0).iterations == 0
+
+
+def test_workspace_rejects_a_surface_beyond_its_pair_range():
+    ws = Workspace(random_configuration(N=16, phi=0.3, seed=1), smooth_disks())
+    with pytest.raises(ValueError, match="pair range"):
+        ws.minimise(Surface(n=10, mu=1.0, eps=0.1))

@@ -64,3 +64,26 @@ def test_pair_list_kept_through_rescalings_stays_complete():
         want = {tuple(sorted(p)) for p in brute_force_pairs(ws.pos, ws.radii, ws.L, ws.reach)}
         assert want <= have
     assert kept > 0 and ws.plist.scale == 1.0
+
+
+def test_pair_table_holds_up_to_the_displacement_limit_after_a_compression():
+    """Moves just inside displacement_limit after a 1% compression: the kept table still
+    gives evaluate()'s energy and forces."""
+    from roughjam import Configuration, Workspace, evaluate, kernels, smooth_disks
+    from roughjam.neighbours import displacement_limit
+
+    ws = Workspace(random_configuration(N=64, phi=0.8, seed=4), smooth_disks())
+    ws.minimise()
+    ws.set_box(0.99 * ws.L)
+    limit = displacement_limit(ws.radii, ws.reach, ws.skin, ws.plist.scale)
+    assert 0 < limit < 0.5 * ws.skin
+    step = np.random.default_rng(0).normal(size=ws.pos.shape)
+    ws.pos += 0.999 * limit * step / np.linalg.norm(step, axis=1, keepdims=True)
+    force, tau_r = np.zeros_like(ws.pos), np.zeros(len(ws.pos))
+    V = kernels.energy_forces(ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.table,
+                              ws.plist.count, np.zeros(6), False, force, tau_r)
+    c = ws.config
+    fresh = evaluate(Configuration(c.positions % ws.L, c.angles, c.radii, ws.L), smooth_disks())
+    back = np.argsort(ws.order)
+    assert V == pytest.approx(fresh.energy, rel=1e-9)
+    assert np.allclose(force[back], fresh.forces, rtol=0, atol=1e-12 * np.abs(force).max())

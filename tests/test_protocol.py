@@ -20,6 +20,13 @@ def test_frictionless_jams_are_isostatic(frictionless):
         assert a.measurements.n_contacts == 2 * (n_prime - 1) + 1
 
 
+def test_frictionless_packing_is_in_the_window_when_reevaluated(frictionless):
+    for p in frictionless:
+        e = evaluate(p.config, p.surface)
+        assert p.params.v_low < e.energy / p.params.N < p.params.v_high
+        assert np.max(np.sum(e.forces**2, axis=1)) < p.fire.tol
+
+
 def test_frictionless_phi_J_in_known_range(frictionless):
     phi = np.array([p.analysis.measurements.phi_J for p in frictionless])
     assert np.all((phi > 0.82) & (phi < 0.86))      # 50:50, 1:1.4, N = 128

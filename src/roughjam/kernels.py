@@ -92,7 +92,7 @@ def atan_series(t):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, rad, L, pairs, table, npairs, force):
+def energy_forces_smooth(pos, L, pairs, table, npairs, force):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
     force[:] = 0.0
     V = 0.0
@@ -228,4 +228,4 @@ def energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force, ta
     if rough:
         return energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau_r)
     tau_r[:] = 0.0
-    return energy_forces_smooth(pos, rad, L, pairs, table, npairs, force)
+    return energy_forces_smooth(pos, L, pairs, table, npairs, force)

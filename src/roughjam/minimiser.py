@@ -22,8 +22,9 @@ from .model import Configuration, Surface, check_box
 from .neighbours import PairList, build_pairs, displacement_limit, max_displacement2
 
 CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR = 0, 1, 2, 3, 4
-MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached",
-            NOT_FINITE: "non-finite energy or force", BELOW_FLOOR: "energy below the floor"}
+MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached", LIST_FULL: "pair list full",
+            NOT_FINITE: "non-finite energy or force",
+            BELOW_FLOOR: "energy plus kinetic energy below the floor"}
 
 
 @dataclass(frozen=True)
@@ -32,9 +33,10 @@ class FireParams:
 
     tol        -- convergence threshold on max_i |F_i|^2 + (tau_i/R_i)^2
     max_iter   -- iteration cap of one minimisation
-    dt_start, dt_max, dt_min -- time steps (every minimisation starts at min(dt_start,
-                  the dt_max limit): a compression step starts from a relaxed state,
-                  so the full step is safe); dt_max is divided by sqrt(k / k_0), the
+    dt_start, dt_max, dt_min -- time steps: a minimisation starts at min(dt_start, the
+                  dt_max limit), which its first step (at rest, P = 0) halves; a
+                  protocol step starts from a nearly relaxed state, where the full
+                  step is safe; dt_max is divided by sqrt(k / k_0), the
                   estimated stiffness of the stiffest mode relative to a normal contact,
                   k / k_0 = 1 + mu^2 + h_ref mu n / (2 pi eps R_min) (``dt_limit``)
     h_ref      -- the overlap at which the corner curvature of the profile is estimated
@@ -77,7 +79,8 @@ class FireResult:
     """Outcome of one minimisation (compare scipy's OptimizeResult).
 
     converged    -- True iff max residual < tol
-    status       -- CONVERGED, MAX_ITER or NOT_FINITE; ``message`` says which
+    status       -- CONVERGED, MAX_ITER, NOT_FINITE or BELOW_FLOOR (stopped early at
+                    V + K < floor: not a minimum); ``message`` says which
     iterations   -- FIRE steps taken
     energy       -- final V_N
     max_residual -- final max_i |F_i|^2 + (tau_i / R_i)^2
@@ -96,8 +99,9 @@ def _residual_power(force, tau_r, vel, inv_inertia):
     """One pass over the particles after a force evaluation.
 
     Returns max_i |F_i|^2 + (tau_i/R_i)^2 (the residual), |F|^2, P = F.v, |v|^2,
-    a.v and |a|^2, where a = (F_x, F_y, tau_i / (R_i I_i)) is the acceleration;
-    the last three give |v + dt a|^2 for any dt without another pass.
+    a.v, |a|^2 and the kinetic energy K = sum_i (v_x^2 + v_y^2 + I v_s^2) / 2, where
+    a = (F_x, F_y, tau_i / (R_i I)) is the acceleration and I = 1/``inv_inertia``;
+    |v|^2, a.v and |a|^2 give |v + dt a|^2 for any dt without another pass.
     """
     res = 0.0
     ff = 0.0
@@ -105,6 +109,7 @@ def _residual_power(force, tau_r, vel, inv_inertia):
     vv = 0.0
     av = 0.0
     aa = 0.0
+    vs2 = 0.0
     for i in range(force.shape[0]):
         fx, fy, ft = force[i, 0], force[i, 1], tau_r[i]
         vx, vy, vt = vel[i, 0], vel[i, 1], vel[i, 2]
@@ -114,15 +119,17 @@ def _residual_power(force, tau_r, vel, inv_inertia):
         fv = fx * vx + fy * vy
         P += fv + ft * vt
         vv += vx * vx + vy * vy + vt * vt
+        vs2 += vt * vt
         av += fv + ft * inv_inertia * vt
         aa += fx * fx + fy * fy + (ft * inv_inertia) ** 2
-    return res, ff, P, vv, av, aa
+    K = 0.5 * (vv + (1.0 / inv_inertia - 1.0) * vs2)
+    return res, ff, P, vv, av, aa, K
 
 
 @nb.njit(cache=True)
 def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank,
               angles, vel, force, tau_r, st, c):
-    """Run FIRE 2.0 until convergence, the cap, a full pair list or V < floor.
+    """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
 
     One step: adapt dt and alpha from P = F.v (on P <= 0 step back by dt v / 2 and
     stop), kick v += dt a, mix v = (1 - alpha) v + alpha |v| F / |F|, drift
@@ -134,7 +141,8 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
     read and written, so a call interrupted by a full list resumes exactly; ``scale``
     is the pair list's rescaling since its build.
     ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
-    1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V < floor.
+    1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V + K < floor, K the
+    kinetic energy (FIRE never raises V + K, up to the integration error).
     ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
     """
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
@@ -154,13 +162,15 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
                                   tau_r)
     else:
         V = math.inf
-    res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
+    res, ff, P, vv, av, aa, K = _residual_power(force, tau_r, vel, inv_inertia)
     limit2 = limit * limit
-    while res >= tol and status == CONVERGED:
-        if not (math.isfinite(V) and math.isfinite(res)):
+    while status == CONVERGED:
+        if not (math.isfinite(V) and math.isfinite(res) and math.isfinite(ff)):
             status = NOT_FINITE
             break
-        if V < floor:
+        if res < tol:
+            break
+        if V + K < floor:
             status = BELOW_FLOOR
             break
         if it >= max_iter:
@@ -208,7 +218,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
                 break
         V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force,
                                   tau_r)
-        res, ff, P, vv, av, aa = _residual_power(force, tau_r, vel, inv_inertia)
+        res, ff, P, vv, av, aa, K = _residual_power(force, tau_r, vel, inv_inertia)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
                                                               res, scale)
     return status
@@ -288,9 +298,10 @@ class Workspace:
 
     def fire_constants(self, surface: Surface) -> tuple:
         """(FIRE's constants ``c``, the profile's parameters) for ``surface``, computed once."""
-        if surface not in self._constants:
-            self._constants[surface] = (self._fire_constants(surface), surface.params)
-        return self._constants[surface]
+        key = (surface, self.fire)
+        if key not in self._constants:
+            self._constants[key] = (self._fire_constants(surface), surface.params)
+        return self._constants[key]
 
     def _fire_constants(self, surface: Surface) -> np.ndarray:
         fire = self.fire
@@ -299,35 +310,42 @@ class Workspace:
                          fire.n_delay, fire.f_inc, fire.f_dec, fire.alpha_start, fire.f_alpha,
                          1.0 / fire.inertia, 0.0])
 
-    def minimise(self, surface: Surface | None = None, floor: float = 0.0) -> FireResult:
+    def minimise(self, surface: Surface | None = None, floor: float = 0.0,
+                 confirm: bool | None = None) -> FireResult:
         """Minimise V from the current state with FIRE (velocities start at rest).
 
         With ``floor`` > 0, FIRE stops (status BELOW_FLOOR, not converged) as soon
-        as V < floor: FIRE from rest never raises V, so the minimum it would
-        reach from the stopping point lies below the floor too.
+        as V + K < floor, K the kinetic energy: FIRE's mixing keeps |v| and its
+        resets only remove kinetic energy, so V + K never rises (up to the
+        integration error) and the minimum FIRE would reach lies below the floor.
 
-        A rough minimum is confirmed on a freshly built pair list, whose angles
-        come straight from atan2 (as in ``model.evaluate``); FIRE goes on from
-        there in the rare case that the rounding of the angle series mattered.
+        With ``confirm`` (default: for rough surfaces) a minimum is confirmed on a
+        freshly built pair list, with wrapped positions and angles straight from
+        atan2, as in ``model.evaluate``; FIRE goes on from there in the rare case
+        that the rounding of the angle series or of the images mattered.
         """
         surface = surface or self.surface
+        if 1.0 + surface.max_f > self.reach:
+            raise ValueError(f"surface reaches beyond this workspace's pair range (max f = "
+                             f"{surface.max_f:.3g}); make the Workspace with the roughest surface")
+        rough = not surface.smooth
+        confirm = rough if confirm is None else confirm
+        if rough and not self.plist.angles:
+            self.plist.angles = True
+            self.plist.build(self.pos, self.radii, self.L)
         fire = self.fire
         c, params = self.fire_constants(surface)
         c[10] = floor
         st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0, self.plist.scale])
         self.vel[:] = 0.0
-        rough = not surface.smooth
-        if rough and not self.plist.angles:
-            self.plist.angles = True
-            self.plist.build(self.pos, self.radii, self.L)
         while True:
             status = fire_loop(self.pos, self.u, self.radii, self.inv_rad, self.L, params,
                                rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
                                self.plist.ref, self.plist.rank, self.plist.angles, self.vel,
                                self.force, self.tau_r, st, c)
             stale = st[7] != 1.0 or not np.array_equal(self.pos, self.plist.ref)
-            if status == LIST_FULL or (status == CONVERGED and rough and stale):
+            if status == LIST_FULL or (status == CONVERGED and confirm and stale):
                 self.plist.build(self.pos, self.radii, self.L)
                 st[4], st[7] = self.plist.count, 1.0
                 continue

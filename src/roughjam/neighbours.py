@@ -17,11 +17,15 @@ separation is d = x_j - x_i - m L without any branch, also after the box is
 rescaled; R = R_i + R_j; and rows of scratch space where the rough kernel
 gathers and evaluates the pairs.
 
-An affine rescaling x -> lambda x of the box keeps the list valid: with
-``scale`` = Lambda, the product of the factors since the build, a pair outside
-the list has r >= Lambda (r_c + skin) - 2 max_i |x_i - Lambda x_i^ref|, so the
-list is complete while max_i |x_i - Lambda x_i^ref| <= (skin - (1 - Lambda)
-(r_c + skin)) / 2 (``displacement_limit``), r_c the largest pair range.
+An affine rescaling x -> lambda x of the box keeps the list valid.  With
+``scale`` = Lambda, the product of the factors since the build, and
+delta = max_i |x_i - Lambda x_i^ref|, a pair (i, j) of range r_ij =
+(R_i + R_j)(1 + max f) outside the list has r >= Lambda (r_ij + skin) - 2 delta,
+which is >= r_ij while 2 delta <= skin - (1 - Lambda)(r_ij + skin).  The list is
+therefore complete while delta <= (skin - max(0, 1 - Lambda)(r_c + skin)) / 2
+(``displacement_limit``), r_c the largest r_ij; the max(0, .) keeps the limit
+at skin / 2 after an expansion.  Every periodic image scales with the box, so
+the stored image stays the interacting one.
 """
 from __future__ import annotations
 
@@ -188,7 +192,7 @@ class PairList:
     ``pairs[:count]`` are index pairs (rank[i] < rank[j]), ``table[:, :count]`` their
     columns (``TABLE_ROWS``; directions and image shifts at the last build, see
     ``pair_directions``; the angles only if ``angles``), ``ref`` the positions then
-    and ``scale`` the affine rescaling since (see the module docstring).  ``skin`` defaults to a tenth of the smallest radius.
+    and ``scale`` the affine rescaling since (see the module docstring).
     """
 
     def __init__(self, n_particles: int, reach: float, skin: float, rank=None, angles=True):
@@ -197,7 +201,7 @@ class PairList:
         self.angles = angles
         self.scale = 1.0
         self.rank = np.arange(n_particles) if rank is None else np.asarray(rank, np.int64)
-        self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int64)
+        self.pairs = np.zeros((max(8 * n_particles, 16), 2), dtype=np.int32)
         self.table = pair_table(len(self.pairs))
         self.ref = np.zeros((n_particles, 2))
         self.count = 0
@@ -210,5 +214,5 @@ class PairList:
             self.scale = 1.0
             if self.count <= len(self.pairs):
                 return
-            self.pairs = np.zeros((2 * self.count, 2), dtype=np.int64)
+            self.pairs = np.zeros((2 * self.count, 2), dtype=np.int32)
             self.table = pair_table(len(self.pairs))

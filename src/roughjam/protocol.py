@@ -38,10 +38,11 @@ class JamParams:
     dphi_min          -- the jam fails when |dphi| falls below this
     max_steps         -- the jam fails after this many compression/decompression steps
     rattler_threshold -- particles with fewer contacts are rattlers (2; 3 is usual at mu = 0)
-    stop_below_window -- stop a minimisation as soon as V/N < v_low: its verdict (below
-                         the window) is then known, since FIRE from rest does not climb.
-                         False runs every minimisation to FIRE's tolerance, as the paper
-                         words it; the jammed packing is fully minimised either way
+    stop_below_window -- stop a minimisation as soon as (V + K)/N < v_low, K FIRE's
+                         kinetic energy: its verdict (below the window) is then known,
+                         since FIRE never raises V + K.  The next step starts from that
+                         state.  False runs every minimisation to FIRE's tolerance, as the
+                         paper words it; the jammed packing is fully minimised either way
     """
 
     N: int = 128
@@ -180,7 +181,11 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
                                  f"{ws.min_box_length:.4g}, too small for N={params.N}")
         ws.set_box(L)
         res = ws.minimise(floor=floor)
-        iterations += res.iterations
+        step_iterations = res.iterations
+        if res.converged and params.v_low < res.energy / params.N < params.v_high:
+            res = ws.minimise(confirm=True)      # on a fresh list, as evaluate() sees it
+            step_iterations += res.iterations
+        iterations += step_iterations
         steps += 1
         if not (res.converged or res.status == BELOW_FLOOR):
             return end("failed", f"FIRE {res.message} at phi={phi:.10f} "
@@ -188,7 +193,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         e = res.energy / params.N
         if progress is not None:
             progress(dict(phi=phi, energy_per_particle=e, dphi=dphi, flips=flips, steps=steps,
-                          iterations=res.iterations))
+                          iterations=step_iterations))
         if params.v_low < e < params.v_high:
             return end("jammed")
         if (dphi > 0 and e >= params.v_low) or (dphi < 0 and e <= params.v_low):
