@@ -1,8 +1,10 @@
 """The speed-ups against plain FIRE at N = 128: distributions of phi_J, z_J and n_m (prints a table).
 
-"fast" is roughjam's default (FIRE from the full time step, the corner-curvature bound on dt,
-unjammed minimisations stopped once V/N < v_low); "plain" is FIRE from dt = 0.1 without the
-corner bound, every minimisation run to the tolerance.  The same seeds for both.
+"fast" is roughjam's default (FIRE from the full time step, unjammed minimisations stopped once
+(V + K)/N < v_low); "plain" starts every minimisation at dt = 0.1 and runs it to the tolerance.
+Both keep the corner-curvature bound on dt: without it FIRE needs several million iterations
+for one n = 10^4, eps = 0.01 jam and hits its cap (the test suite compares that bound with
+plain FIRE at N = 16).  The same seeds for both.
 Usage: python benchmarks/check_physics.py [--seeds 10] [--cases smooth,eps0.01]
 """
 import argparse
@@ -15,7 +17,7 @@ from roughjam.protocol import JamParams, jam
 from bench_jam import CASES
 
 VARIANTS = {"fast": (dict(), FireParams()),
-            "plain": (dict(stop_below_window=False), FireParams(dt_start=0.1, h_ref=1e-300))}
+            "plain": (dict(stop_below_window=False), FireParams(dt_start=0.1))}
 QUANTITIES = ("phi_J", "z_J", "n_m")
 
 
