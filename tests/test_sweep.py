@@ -165,7 +165,8 @@ max_f = 0.1
 
 def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
     out = tmp_path / "out"
-    f = write(tmp_path, TINY.format(out=out, samples=8, N=32))
+    # enough work (24 jams of about a second) that the sweep cannot end before the signal
+    f = write(tmp_path, TINY.format(out=out, samples=12, N=64))
     p = subprocess.Popen([sys.executable, "-m", "roughjam", "sweep", str(f), "--workers", "2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          start_new_session=True)

@@ -269,8 +269,10 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
     cluster = None
     if scheduler is None:
         # Worker processes inherit an ignored SIGINT: Ctrl-C reaches this process alone,
-        # which then shuts the cluster down; their log shows errors only (the bar reports).
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")
+        # which then shuts the cluster down.  Their own log is kept to critical messages: a
+        # jam's exception reaches this process through its future and is reported here, while
+        # a worker busy compiling when the cluster shuts down would log a heartbeat traceback.
+        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
         handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
