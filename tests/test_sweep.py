@@ -169,7 +169,9 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
     f = write(tmp_path, TINY.format(out=out, samples=12, N=64))
     p = subprocess.Popen([sys.executable, "-m", "roughjam", "sweep", str(f), "--workers", "2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         start_new_session=True)
+                         start_new_session=True,
+                         # SIGINT as in a terminal, also when the tests run in the background
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 300
     while time.time() < deadline and not list((out / "packings").glob("*.h5")):
         time.sleep(0.05)
