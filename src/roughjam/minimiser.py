@@ -344,8 +344,7 @@ class Workspace:
                                rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
                                self.plist.ref, self.plist.rank, self.plist.angles, self.vel,
                                self.force, self.tau_r, st, c)
-            stale = st[7] != 1.0 or not np.array_equal(self.pos, self.plist.ref)
-            if status == LIST_FULL or (status == CONVERGED and confirm and stale):
+            if status == LIST_FULL or (status == CONVERGED and confirm and self._stale(st)):
                 self.plist.build(self.pos, self.radii, self.L)
                 st[4], st[7] = self.plist.count, 1.0
                 continue
@@ -353,6 +352,11 @@ class Workspace:
         self.plist.count, self.plist.scale = int(st[4]), float(st[7])
         return FireResult(status == CONVERGED, status, MESSAGES[status], int(st[3]),
                           float(st[5]), float(st[6]))
+
+
+    def _stale(self, st) -> bool:
+        """True unless the pair list was built at exactly the current positions."""
+        return st[7] != 1.0 or not np.array_equal(self.pos, self.plist.ref)
 
 
 def minimise(config: Configuration, surface: Surface, fire: FireParams = FireParams()):
