@@ -25,6 +25,7 @@ files: nothing is lost or counted twice.
 from __future__ import annotations
 
 import itertools
+import logging
 import math
 import os
 import signal
@@ -296,11 +297,19 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
             bar.update()
     finally:
         bar.close()
-        for fut in futures:
-            fut.cancel()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # every result has been read or is abandoned: what Dask logs while shutting down
+        # (keys it can no longer gather after Ctrl-C) is noise
+        log = logging.getLogger("distributed")
+        level = log.level
+        log.setLevel(logging.CRITICAL)
+        try:
+            for fut in futures:
+                fut.cancel()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            log.setLevel(level)
         collect(sweep)
     return counts
 
