@@ -17,10 +17,10 @@ SURFACES = {"frictionless": rj.smooth_disks(),
 
 
 @nb.njit
-def repeat(n, pos, u, rad, L, pairs, table, count, params, rough, force, tau_r):
+def repeat(n, pos, u, rad, L, pairs, table, count, params, rough, force):
     V = 0.0
     for _ in range(n):
-        V += kernels.energy_forces(pos, u, rad, L, pairs, table, count, params, rough, force, tau_r)
+        V += kernels.energy_forces(pos, u, rad, L, pairs, table, count, params, rough, force)
     return V
 
 
@@ -36,7 +36,7 @@ def best_of(f, trials=5):
 
 def per_eval(ws, s):
     args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.table, ws.plist.count,
-            s.params, not s.smooth, ws.force, ws.tau_r)
+            s.params, not s.smooth, ws.force)
     repeat(1, *args)
     n = max(10, 1_000_000 // ws.radii.size)
     return best_of(lambda: repeat(n, *args)) / n

@@ -181,14 +181,14 @@ def test_stale_pair_table_gives_the_fresh_forces(turn):
     plist.build(pos.copy(), rad, L)
     moved = pos.copy()
     moved[1] = pos[0] + 1.19 * np.array([np.cos(turn), np.sin(turn)])
-    force, tau_r = np.zeros((2, 2)), np.zeros(2)
+    force = np.zeros((2, 3))
     V = kernels.energy_forces(moved, u, rad, L, plist.pairs, plist.table, plist.count, s.params,
-                              True, force, tau_r)
+                              True, force)
     fresh = evaluate(Configuration(moved, u, rad, L), s)
     assert fresh.energy > 0
     assert V == pytest.approx(fresh.energy, rel=1e-12)
-    assert np.allclose(force, fresh.forces, rtol=1e-10, atol=0)
-    assert np.allclose(tau_r * rad, fresh.torques, rtol=1e-10, atol=0)
+    assert np.allclose(force[:, :2], fresh.forces, rtol=1e-10, atol=0)
+    assert np.allclose(force[:, 2] * rad, fresh.torques, rtol=1e-10, atol=0)
 
 
 def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
@@ -199,10 +199,9 @@ def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
     plist.build(pos, config.radii, config.box_length)
     step = np.random.default_rng(1).normal(size=pos.shape)
     moved = pos + 0.49 * skin * step / np.linalg.norm(step, axis=1).max()
-    force, tau_r = np.zeros_like(pos), np.zeros(config.N)
+    force = np.zeros((config.N, 3))
     V = kernels.energy_forces(moved, config.angles, config.radii, config.box_length,
-                              plist.pairs, plist.table,
-                              plist.count, s.params, True, force, tau_r)
+                              plist.pairs, plist.table, plist.count, s.params, True, force)
     fresh = evaluate(Configuration(moved, config.angles, config.radii, config.box_length), s)
     assert V == pytest.approx(fresh.energy, rel=1e-10)
-    assert np.abs(force - fresh.forces).max() <= 1e-9 * np.abs(fresh.forces).max()
+    assert np.abs(force[:, :2] - fresh.forces).max() <= 1e-9 * np.abs(fresh.forces).max()

@@ -79,11 +79,11 @@ def test_pair_table_holds_up_to_the_displacement_limit_after_a_compression():
     assert 0 < limit < 0.5 * ws.skin
     step = np.random.default_rng(0).normal(size=ws.pos.shape)
     ws.pos += 0.999 * limit * step / np.linalg.norm(step, axis=1, keepdims=True)
-    force, tau_r = np.zeros_like(ws.pos), np.zeros(len(ws.pos))
+    force = np.zeros((len(ws.pos), 3))
     V = kernels.energy_forces(ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.table,
-                              ws.plist.count, np.zeros(6), False, force, tau_r)
+                              ws.plist.count, np.zeros(6), False, force)
     c = ws.config
     fresh = evaluate(Configuration(c.positions % ws.L, c.angles, c.radii, ws.L), smooth_disks())
     back = np.argsort(ws.order)
     assert V == pytest.approx(fresh.energy, rel=1e-9)
-    assert np.allclose(force[back], fresh.forces, rtol=0, atol=1e-12 * np.abs(force).max())
+    assert np.allclose(force[back, :2], fresh.forces, rtol=0, atol=1e-12 * np.abs(force).max())

@@ -71,30 +71,37 @@ def separation(i, j, k, pos, table, L):
     return dx, dy, dx * dx + dy * dy
 
 
-T_MAX = 0.125           # |t| <= T_MAX: 9 terms of the atan series, remainder < 4e-19
+T_MAX = 0.125           # |x| <= T_MAX: 9 terms of the asin series, remainder < 1e-19
+# asin(x) = sum_k C_k x^(2k+1), C_k = (2k)! / (4^k (k!)^2 (2k + 1))
+C0, C1, C2, C3, C4 = 1.0, 1.0 / 6.0, 3.0 / 40.0, 5.0 / 112.0, 35.0 / 1152.0
+C5, C6, C7, C8 = 63.0 / 2816.0, 231.0 / 13312.0, 143.0 / 10240.0, 6435.0 / 557056.0
 
 
 @nb.njit(cache=True, inline="always")
-def atan_series(t):
-    """atan(t) = sum_k (-1)^k t^(2k+1)/(2k+1), k < 9, by Estrin's scheme.
+def asin_series(x):
+    """asin(x) = sum_k C_k x^(2k+1), k < 9, by Estrin's scheme; exact to rounding
+    for |x| <= T_MAX = 0.125.
 
-    Exact to rounding for |t| <= T_MAX = 0.125.  The pair angle is
-    theta = theta_ref + atan(t), t = (c d_y - s d_x)/(c d_x + s d_y), with
-    (c, s) = (cos, sin) theta_ref stored at the list build: a turn of 7 degrees
-    since then, more than a skin allows at contact; beyond it the kernel uses atan2.
+    The pair angle is theta = theta_ref + asin(x), x = (c d_y - s d_x) / r = sin(theta -
+    theta_ref), with (c, s) = (cos, sin) theta_ref stored at the list build: a turn of
+    7 degrees since then, more than a skin allows at contact; beyond it (or for a turn
+    past 90 degrees, c d_x + s d_y <= 0) the kernel uses atan2.  1/r is needed for the
+    forces anyway, so the angle costs no division.
     """
-    z = t * t
+    z = x * x
     z2 = z * z
     z4 = z2 * z2
-    q0 = (1.0 - z / 3.0) + z2 * (1.0 / 5.0 - z / 7.0)
-    q1 = (1.0 / 9.0 - z / 11.0) + z2 * (1.0 / 13.0 - z / 15.0)
-    return t * (q0 + z4 * (q1 + z4 / 17.0))
+    q0 = (C0 + z * C1) + z2 * (C2 + z * C3)
+    q1 = (C4 + z * C5) + z2 * (C6 + z * C7)
+    return x * (q0 + z4 * (q1 + z4 * C8))
 
 
 @nb.njit(cache=True)
 def energy_forces_smooth(pos, L, pairs, table, npairs, force):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
-    force[:] = 0.0
+    for i in range(force.shape[0]):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
@@ -114,20 +121,25 @@ def energy_forces_smooth(pos, L, pairs, table, npairs, force):
 
 
 @nb.njit(cache=True, inline="always")
-def rough_pair(dx, dy, R, a, theta, params):
+def rough_terms(dx, dy, r, inv_r, R, a, theta, params):
     """(F_x, F_y, g, v) of one pair: the force F_j = -F_i, g = -h f'(omega) (so that
     tau_i / R_i and tau_j / R_j both gain g) and v = h^2 / 2, with h = min(h_ij, 0).
 
-    ``a`` = (R_i u_i + R_j u_j) / R, so omega = a - theta.
+    ``a`` = (R_i u_i + R_j u_j) / R, so omega = a - theta; r = |d|, inv_r = 1 / r.
     F_j = -h dh/dx_j = -h (n - (R f'/r) t).
     """
     f, fp, _ = triangle_kernel(a - theta, params)
-    r = math.sqrt(dx * dx + dy * dy)
     h = min(r - R + R * f, 0.0)
-    inv_r = 1.0 / r
     c_n = -h * inv_r
     c_t = h * R * fp * inv_r * inv_r
     return c_n * dx - c_t * dy, c_n * dy + c_t * dx, -h * fp, 0.5 * h * h
+
+
+@nb.njit(cache=True, inline="always")
+def rough_pair(dx, dy, R, a, theta, params):
+    """``rough_terms`` of a pair at separation d, with the angle theta given."""
+    r = math.sqrt(dx * dx + dy * dy)
+    return rough_terms(dx, dy, r, 1.0 / r, R, a, theta, params)
 
 
 @nb.njit(cache=True)
@@ -151,22 +163,24 @@ def _rough_terms(table, npairs, params):
     p = (params[0], params[1], params[2], params[3], params[4], params[5])
     for k in range(npairs):
         c, s, dx, dy, R = table[0, k], table[1, k], table[6, k], table[7, k], table[5, k]
-        dot = c * dx + s * dy
-        t = (c * dy - s * dx) / dot
-        fx, fy, g, v = rough_pair(dx, dy, R, table[8, k] / R, table[2, k] + atan_series(t), p)
+        r = math.sqrt(dx * dx + dy * dy)
+        inv_r = 1.0 / r
+        x = (c * dy - s * dx) * inv_r
+        fx, fy, g, v = rough_terms(dx, dy, r, inv_r, R, table[8, k] / R,
+                                   table[2, k] + asin_series(x), p)
         table[9, k] = fx
         table[10, k] = fy
         table[11, k] = g
         table[12, k] = v
-        table[13, k] = 1.0 if (dot > 0.0 and abs(t) <= T_MAX) else 0.0
+        table[13, k] = 1.0 if (c * dx + s * dy > 0.0 and abs(x) <= T_MAX) else 0.0
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau_r):
+def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
-    ``force[i] = -dV/dx_i`` and ``tau_r[i] = -(dV/du_i) / R_i`` (the torque in
-    units of a force).  ``pairs[:npairs]`` must hold every pair that can touch.
+    ``force[i] = (-dV/dx_i, -dV/dy_i, -(dV/du_i) / R_i)``: the torque in units of a
+    force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must hold every pair that can touch.
     Three passes over the pair table (``neighbours.TABLE_ROWS``): gather each
     pair's geometry, evaluate every pair at once (``_rough_terms``, vectorised),
     scatter to the particles.
@@ -176,7 +190,7 @@ def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
-        tau_r[i] = 0.0
+        force[i, 2] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
@@ -190,8 +204,8 @@ def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau
         force[j, 1] += fy
         force[i, 0] -= fx
         force[i, 1] -= fy
-        tau_r[i] += g
-        tau_r[j] += g
+        force[i, 2] += g
+        force[j, 2] += g
     return V
 
 
@@ -223,9 +237,9 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force, tau_r):
-    """V and forces: the rough kernel, or the harmonic-disk one when not ``rough`` (mu = 0)."""
+def energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force):
+    """V and ``force`` (N x 3: F_x, F_y, tau / R): the rough kernel, or the harmonic-disk
+    one when not ``rough`` (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force, tau_r)
-    tau_r[:] = 0.0
+        return energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force)
     return energy_forces_smooth(pos, L, pairs, table, npairs, force)

@@ -95,7 +95,7 @@ class FireResult:
 
 
 @nb.njit(cache=True, fastmath={"reassoc", "nsz"})
-def _residual_power(force, tau_r, vel, inv_inertia):
+def _residual_power(force, vel, inv_inertia):
     """One pass over the particles after a force evaluation.
 
     Returns max_i |F_i|^2 + (tau_i/R_i)^2 (the residual), |F|^2, P = F.v, |v|^2,
@@ -111,7 +111,7 @@ def _residual_power(force, tau_r, vel, inv_inertia):
     aa = 0.0
     vs2 = 0.0
     for i in range(force.shape[0]):
-        fx, fy, ft = force[i, 0], force[i, 1], tau_r[i]
+        fx, fy, ft = force[i, 0], force[i, 1], force[i, 2]
         vx, vy, vt = vel[i, 0], vel[i, 1], vel[i, 2]
         f2 = fx * fx + fy * fy + ft * ft
         res = max(res, f2)
@@ -128,7 +128,7 @@ def _residual_power(force, tau_r, vel, inv_inertia):
 
 @nb.njit(cache=True)
 def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank,
-              angles, vel, force, tau_r, st, c):
+              angles, vel, force, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
 
     One step: adapt dt and alpha from P = F.v (on P <= 0 step back by dt v / 2 and
@@ -158,11 +158,10 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
         if npairs > pairs.shape[0]:
             status = LIST_FULL
     if status == CONVERGED:
-        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force,
-                                  tau_r)
+        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force)
     else:
         V = math.inf
-    res, ff, P, vv, av, aa, K = _residual_power(force, tau_r, vel, inv_inertia)
+    res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia)
     limit2 = limit * limit
     while status == CONVERGED:
         if not (math.isfinite(V) and math.isfinite(res) and math.isfinite(ff)):
@@ -202,7 +201,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
         for i in range(N):
             vx = keep * vel[i, 0] + cx * force[i, 0]
             vy = keep * vel[i, 1] + cx * force[i, 1]
-            vt = keep * vel[i, 2] + cu * tau_r[i]
+            vt = keep * vel[i, 2] + cu * force[i, 2]
             vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vt
             pos[i, 0] += dt * vx
             pos[i, 1] += dt * vy
@@ -216,9 +215,8 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force,
-                                  tau_r)
-        res, ff, P, vv, av, aa, K = _residual_power(force, tau_r, vel, inv_inertia)
+        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force)
+        res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
                                                               res, scale)
     return status
@@ -253,8 +251,7 @@ class Workspace:
         self.plist = PairList(config.N, self.reach, self.skin, rank=self.order,
                               angles=not surface.smooth)
         self.vel = np.zeros((config.N, 3))
-        self.force = np.zeros((config.N, 2))
-        self.tau_r = np.zeros(config.N)
+        self.force = np.zeros((config.N, 3))          # F_x, F_y, tau_i / R_i
         self.inv_rad = 1.0 / self.radii
         # the smallest side for which the minimum-image convention holds
         self.min_box_length = 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
@@ -343,7 +340,7 @@ class Workspace:
             status = fire_loop(self.pos, self.u, self.radii, self.inv_rad, self.L, params,
                                rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
                                self.plist.ref, self.plist.rank, self.plist.angles, self.vel,
-                               self.force, self.tau_r, st, c)
+                               self.force, st, c)
             if status == LIST_FULL or (status == CONVERGED and confirm and self._stale(st)):
                 self.plist.build(self.pos, self.radii, self.L)
                 st[4], st[7] = self.plist.count, 1.0

@@ -124,12 +124,10 @@ def _pair_list(config: Configuration, surface: Surface):
 def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     """V_N, forces F_i = -dV/dx_i and torques tau_i = -dV/du_i of a configuration."""
     pos, plist, reach = _pair_list(config, surface)
-    force = np.zeros((config.N, 2))
-    tau_r = np.zeros(config.N)
+    force = np.zeros((config.N, 3))
     V = kernels.energy_forces(pos, config.angles, config.radii, config.box_length, plist.pairs,
-                              plist.table,
-                              plist.count, surface.params, not surface.smooth, force, tau_r)
-    return Evaluation(float(V), force, tau_r * config.radii)
+                              plist.table, plist.count, surface.params, not surface.smooth, force)
+    return Evaluation(float(V), force[:, :2].copy(), force[:, 2] * config.radii)
 
 
 def contacts(config: Configuration, surface: Surface) -> Contacts:
