@@ -205,3 +205,17 @@ def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
     fresh = evaluate(Configuration(moved, config.angles, config.radii, config.box_length), s)
     assert V == pytest.approx(fresh.energy, rel=1e-10)
     assert np.abs(force[:, :2] - fresh.forces).max() <= 1e-9 * np.abs(fresh.forces).max()
+
+
+def test_asin_series_is_exact_to_rounding_within_its_range():
+    from fractions import Fraction
+    from math import factorial
+
+    coefficients = [kernels.C0, kernels.C1, kernels.C2, kernels.C3, kernels.C4, kernels.C5,
+                    kernels.C6, kernels.C7, kernels.C8]
+    for k, c in enumerate(coefficients):
+        assert c == float(Fraction(factorial(2 * k), 4**k * factorial(k) ** 2 * (2 * k + 1)))
+    x = np.linspace(-kernels.T_MAX, kernels.T_MAX, 2001)
+    series = np.array([kernels.asin_series(v) for v in x])
+    exact = np.arcsin(x)
+    assert np.all(np.abs(series - exact) <= 4 * np.spacing(np.abs(exact)))

@@ -11,7 +11,7 @@ cells per side fall back to the O(N^2) loop over all pairs.
 With each pair the list keeps a column of ``table`` (rows in ``TABLE_ROWS``):
 its direction at build time, (cos, sin) of theta_ref = atan2(d_y, d_x), so
 that the rough kernel needs only the small angle turned since then
-(``kernels.atan_series``), not a full atan2; its periodic image
+(``kernels.asin_series``), not a full atan2; its periodic image
 m = round((x_j - x_i) / L), so that until the next build the minimum-image
 separation is d = x_j - x_i - m L without any branch, also after the box is
 rescaled; R = R_i + R_j; and rows of scratch space where the rough kernel
