@@ -95,13 +95,14 @@ class FireResult:
 
 
 @nb.njit(cache=True, fastmath={"reassoc", "nsz"})
-def _residual_power(force, vel, inv_inertia):
+def _residual_power(force, vel, inv_inertia, u):
     """One pass over the particles after a force evaluation.
 
     Returns max_i |F_i|^2 + (tau_i/R_i)^2 (the residual), |F|^2, P = F.v, |v|^2,
     a.v, |a|^2 and the kinetic energy K = sum_i (v_x^2 + v_y^2 + I v_s^2) / 2, where
     a = (F_x, F_y, tau_i / (R_i I)) is the acceleration and I = 1/``inv_inertia``;
     |v|^2, a.v and |a|^2 give |v + dt a|^2 for any dt without another pass.
+    With ``u`` None (frictionless disks) the angles are left out, at compile time.
     """
     res = 0.0
     ff = 0.0
@@ -111,23 +112,39 @@ def _residual_power(force, vel, inv_inertia):
     aa = 0.0
     vs2 = 0.0
     for i in range(force.shape[0]):
-        fx, fy, ft = force[i, 0], force[i, 1], force[i, 2]
-        vx, vy, vt = vel[i, 0], vel[i, 1], vel[i, 2]
-        f2 = fx * fx + fy * fy + ft * ft
-        res = max(res, f2)
-        ff += f2
+        fx, fy = force[i, 0], force[i, 1]
+        vx, vy = vel[i, 0], vel[i, 1]
         fv = fx * vx + fy * vy
-        P += fv + ft * vt
-        vv += vx * vx + vy * vy + vt * vt
-        vs2 += vt * vt
-        av += fv + ft * inv_inertia * vt
-        aa += fx * fx + fy * fy + (ft * inv_inertia) ** 2
+        f2 = fx * fx + fy * fy
+        ff_i, P_i, vv_i, av_i, aa_i = f2, fv, vx * vx + vy * vy, fv, f2
+        if u is not None:
+            ft, vt = force[i, 2], vel[i, 2]
+            ff_i += ft * ft
+            P_i += ft * vt
+            vv_i += vt * vt
+            vs2 += vt * vt
+            av_i += ft * inv_inertia * vt
+            aa_i += (ft * inv_inertia) ** 2
+        res = max(res, ff_i)
+        ff += ff_i
+        P += P_i
+        vv += vv_i
+        av += av_i
+        aa += aa_i
     K = 0.5 * (vv + (1.0 / inv_inertia - 1.0) * vs2)
     return res, ff, P, vv, av, aa, K
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table, ref, rank,
+def _forces(pos, u, rad, L, pairs, table, npairs, params, force):
+    """V and ``force``: the harmonic-disk kernel when ``u`` is None, else the rough one."""
+    if u is None:
+        return kernels.energy_forces_smooth(pos, L, pairs, table, npairs, force)
+    return kernels.energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force)
+
+
+@nb.njit(cache=True)
+def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
               angles, vel, force, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
 
@@ -143,7 +160,9 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
     ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
     1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V + K < floor, K the
     kinetic energy (FIRE never raises V + K, up to the integration error).
-    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  Returns a status code.
+    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  ``u`` None (frictionless
+    disks) compiles a loop over the translations alone (numba prunes the ``u is None``
+    branches), with the angles fixed.  Returns a status code.
     """
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
     n_delay, f_inc, f_dec, a0, f_alpha, inv_inertia = c[4], c[5], c[6], c[7], c[8], c[9]
@@ -158,10 +177,10 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
         if npairs > pairs.shape[0]:
             status = LIST_FULL
     if status == CONVERGED:
-        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force)
+        V = _forces(pos, u, rad, L, pairs, table, npairs, params, force)
     else:
         V = math.inf
-    res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia)
+    res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
     limit2 = limit * limit
     while status == CONVERGED:
         if not (math.isfinite(V) and math.isfinite(res) and math.isfinite(ff)):
@@ -187,10 +206,11 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
             for i in range(N):
                 pos[i, 0] -= 0.5 * dt * vel[i, 0]
                 pos[i, 1] -= 0.5 * dt * vel[i, 1]
-                u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
                 vel[i, 0] = 0.0
                 vel[i, 1] = 0.0
-                vel[i, 2] = 0.0
+                if u is not None:
+                    u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
+                    vel[i, 2] = 0.0
             vv, av = 0.0, 0.0
         kicked2 = vv + 2.0 * dt * av + dt * dt * aa          # |v + dt a|^2
         mix = alpha * math.sqrt(max(kicked2, 0.0) / ff) if ff > 0.0 else 0.0
@@ -201,11 +221,13 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
         for i in range(N):
             vx = keep * vel[i, 0] + cx * force[i, 0]
             vy = keep * vel[i, 1] + cx * force[i, 1]
-            vt = keep * vel[i, 2] + cu * force[i, 2]
-            vel[i, 0], vel[i, 1], vel[i, 2] = vx, vy, vt
+            vel[i, 0], vel[i, 1] = vx, vy
             pos[i, 0] += dt * vx
             pos[i, 1] += dt * vy
-            u[i] += dt * vt * inv_rad[i]
+            if u is not None:
+                vt = keep * vel[i, 2] + cu * force[i, 2]
+                vel[i, 2] = vt
+                u[i] += dt * vt * inv_rad[i]
             d2 = (pos[i, 0] - scale * ref[i, 0]) ** 2 + (pos[i, 1] - scale * ref[i, 1]) ** 2
             moved2 = max(moved2, d2)
         it += 1
@@ -215,8 +237,8 @@ def fire_loop(pos, u, rad, inv_rad, L, params, rough, reach, skin, pairs, table,
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = kernels.energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force)
-        res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia)
+        V = _forces(pos, u, rad, L, pairs, table, npairs, params, force)
+        res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
                                                               res, scale)
     return status
@@ -337,10 +359,10 @@ class Workspace:
                        self.plist.count, 0.0, 0.0, self.plist.scale])
         self.vel[:] = 0.0
         while True:
-            status = fire_loop(self.pos, self.u, self.radii, self.inv_rad, self.L, params,
-                               rough, self.reach, self.skin, self.plist.pairs, self.plist.table,
-                               self.plist.ref, self.plist.rank, self.plist.angles, self.vel,
-                               self.force, st, c)
+            status = fire_loop(self.pos, self.u if rough else None, self.radii, self.inv_rad,
+                               self.L, params, self.reach, self.skin, self.plist.pairs,
+                               self.plist.table, self.plist.ref, self.plist.rank,
+                               self.plist.angles, self.vel, self.force, st, c)
             if status == LIST_FULL or (status == CONVERGED and confirm and self._stale(st)):
                 self.plist.build(self.pos, self.radii, self.L)
                 st[4], st[7] = self.plist.count, 1.0
