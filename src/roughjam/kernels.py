@@ -28,6 +28,8 @@ import math
 
 import numba as nb
 
+from .neighbours import (ARC, COS, D_X, D_Y, F_X, F_Y, G, INV_R, M_X, M_Y, R_SUM,
+                         SERIES_OK, SIN, THETA_REF, V)
 from .profiles import triangle_kernel
 
 
@@ -66,8 +68,8 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
 @nb.njit(cache=True, inline="always")
 def separation(i, j, k, pos, table, L):
     """Minimum-image d = x_j - x_i - m_k L and r^2, m_k the image of pair k at build."""
-    dx = pos[j, 0] - pos[i, 0] - table[3, k] * L
-    dy = pos[j, 1] - pos[i, 1] - table[4, k] * L
+    dx = pos[j, 0] - pos[i, 0] - table[M_X, k] * L
+    dy = pos[j, 1] - pos[i, 1] - table[M_Y, k] * L
     return dx, dy, dx * dx + dy * dy
 
 
@@ -106,7 +108,7 @@ def energy_forces_smooth(pos, L, pairs, table, npairs, force):
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
         dx, dy, r2 = separation(i, j, k, pos, table, L)
-        R = table[5, k]
+        R = table[R_SUM, k]
         if r2 >= R * R:
             continue
         r = math.sqrt(r2)
@@ -144,35 +146,37 @@ def rough_pair(dx, dy, R, a, theta, params):
 
 @nb.njit(cache=True)
 def _gather_rough(pos, u, rad, L, pairs, table, npairs):
-    """Rows 6-8 of the pair table: d_x, d_y and R_i u_i + R_j u_j."""
+    """Rows D_X, D_Y and ARC of the pair table: d_x, d_y and R_i u_i + R_j u_j."""
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
         dx, dy, _ = separation(i, j, k, pos, table, L)
-        table[6, k] = dx
-        table[7, k] = dy
-        table[8, k] = rad[i] * u[i] + rad[j] * u[j]
+        table[D_X, k] = dx
+        table[D_Y, k] = dy
+        table[ARC, k] = rad[i] * u[i] + rad[j] * u[j]
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _rough_terms(table, npairs, params):
-    """Rows 9-13 of the pair table: F_x, F_y, g, v of every pair and 1 where the angle
-    series holds (0: the pair needs atan2).  No branches and contiguous rows, so
-    that the compiler vectorises it; ``error_model="numpy"`` lets a bad lane give
-    inf/nan instead of raising (such lanes are flagged 0 and recomputed).
-    ``params`` is copied into a tuple first, so that it cannot alias ``table``."""
+    """Rows F_X, F_Y, G, V of the pair table (``rough_terms`` of every pair) and
+    SERIES_OK, 1 where the angle series holds (0: the pair needs atan2).  No branches,
+    no division but 1/r, and contiguous rows, so that the compiler vectorises it;
+    ``error_model="numpy"`` lets a bad lane give inf/nan instead of raising (such
+    lanes are flagged 0 and recomputed).  ``params`` is copied into a tuple first, so
+    that it cannot alias ``table``."""
     p = (params[0], params[1], params[2], params[3], params[4], params[5])
     for k in range(npairs):
-        c, s, dx, dy, R = table[0, k], table[1, k], table[6, k], table[7, k], table[5, k]
+        c, s, dx, dy = table[COS, k], table[SIN, k], table[D_X, k], table[D_Y, k]
         r = math.sqrt(dx * dx + dy * dy)
         inv_r = 1.0 / r
         x = (c * dy - s * dx) * inv_r
-        fx, fy, g, v = rough_terms(dx, dy, r, inv_r, R, table[8, k] / R,
-                                   table[2, k] + asin_series(x), p)
-        table[9, k] = fx
-        table[10, k] = fy
-        table[11, k] = g
-        table[12, k] = v
-        table[13, k] = 1.0 if (c * dx + s * dy > 0.0 and abs(x) <= T_MAX) else 0.0
+        fx, fy, g, v = rough_terms(dx, dy, r, inv_r, table[R_SUM, k],
+                                   table[ARC, k] * table[INV_R, k],
+                                   table[THETA_REF, k] + asin_series(x), p)
+        table[F_X, k] = fx
+        table[F_Y, k] = fy
+        table[G, k] = g
+        table[V, k] = v
+        table[SERIES_OK, k] = 1.0 if (c * dx + s * dy > 0.0 and abs(x) <= T_MAX) else 0.0
 
 
 @nb.njit(cache=True)
@@ -180,10 +184,10 @@ def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``force[i] = (-dV/dx_i, -dV/dy_i, -(dV/du_i) / R_i)``: the torque in units of a
-    force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must hold every pair that can touch.
-    Three passes over the pair table (``neighbours.TABLE_ROWS``): gather each
-    pair's geometry, evaluate every pair at once (``_rough_terms``, vectorised),
-    scatter to the particles.
+    force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must
+    hold every pair that can touch.  Three passes over the pair table
+    (``neighbours.TABLE_ROWS``): gather each pair's geometry, evaluate every pair at
+    once (``_rough_terms``, vectorised), scatter to the particles.
     """
     _gather_rough(pos, u, rad, L, pairs, table, npairs)
     _rough_terms(table, npairs, params)
@@ -191,22 +195,23 @@ def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
-    V = 0.0
+    total = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
-        if table[13, k] == 1.0:
-            fx, fy, g, v = table[9, k], table[10, k], table[11, k], table[12, k]
+        if table[SERIES_OK, k] == 1.0:
+            fx, fy, g, v = table[F_X, k], table[F_Y, k], table[G, k], table[V, k]
         else:
-            dx, dy, R = table[6, k], table[7, k], table[5, k]
-            fx, fy, g, v = rough_pair(dx, dy, R, table[8, k] / R, math.atan2(dy, dx), params)
-        V += v
+            dx, dy = table[D_X, k], table[D_Y, k]
+            fx, fy, g, v = rough_pair(dx, dy, table[R_SUM, k], table[ARC, k] * table[INV_R, k],
+                                      math.atan2(dy, dx), params)
+        total += v
         force[j, 0] += fx
         force[j, 1] += fy
         force[i, 0] -= fx
         force[i, 1] -= fy
         force[i, 2] += g
         force[j, 2] += g
-    return V
+    return total
 
 
 @nb.njit(cache=True)

@@ -278,6 +278,7 @@ class Workspace:
         # the smallest side for which the minimum-image convention holds
         self.min_box_length = 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
         self._constants = {}
+        self._last = (None, None, None)
         self.plist.build(self.pos, self.radii, self.L)
 
     @property
@@ -316,11 +317,21 @@ class Workspace:
         return self.fire.dt_max / math.sqrt(1.0 + s.mu**2 + corner)
 
     def fire_constants(self, surface: Surface) -> tuple:
-        """(FIRE's constants ``c``, the profile's parameters) for ``surface``, computed once."""
+        """(FIRE's constants ``c``, the profile's parameters) for ``surface``.
+
+        Computed once per (surface, FIRE parameters); the last pair is kept by identity,
+        which a protocol step finds without hashing.
+        """
+        if surface is self._last[0] and self.fire is self._last[1]:
+            return self._last[2]
+        if 1.0 + surface.max_f > self.reach:
+            raise ValueError(f"surface reaches beyond this workspace's pair range (max f = "
+                             f"{surface.max_f:.3g}); make the Workspace with the roughest surface")
         key = (surface, self.fire)
         if key not in self._constants:
             self._constants[key] = (self._fire_constants(surface), surface.params)
-        return self._constants[key]
+        self._last = (surface, self.fire, self._constants[key])
+        return self._last[2]
 
     def _fire_constants(self, surface: Surface) -> np.ndarray:
         fire = self.fire
@@ -344,20 +355,16 @@ class Workspace:
         that the rounding of the angle series or of the images mattered.
         """
         surface = surface or self.surface
-        if 1.0 + surface.max_f > self.reach:
-            raise ValueError(f"surface reaches beyond this workspace's pair range (max f = "
-                             f"{surface.max_f:.3g}); make the Workspace with the roughest surface")
+        c, params = self.fire_constants(surface)
         rough = not surface.smooth
         confirm = rough if confirm is None else confirm
         if rough and not self.plist.angles:
             self.plist.angles = True
             self.plist.build(self.pos, self.radii, self.L)
-        fire = self.fire
-        c, params = self.fire_constants(surface)
         c[10] = floor
-        st = np.array([min(fire.dt_start, c[2]), fire.alpha_start, 0.0, 0.0,
+        st = np.array([min(self.fire.dt_start, c[2]), self.fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0, self.plist.scale])
-        self.vel[:] = 0.0
+        self.vel.fill(0.0)
         while True:
             status = fire_loop(self.pos, self.u if rough else None, self.radii, self.inv_rad,
                                self.L, params, self.reach, self.skin, self.plist.pairs,

@@ -62,9 +62,11 @@ def _try_add(i, j, pos, rad, L, reach, skin, pairs, count):
 
 
 # rows of the pair table: set at build | gathered per evaluation | evaluated per pair
-TABLE_ROWS = ("cos", "sin", "theta_ref", "m_x", "m_y", "R",
+TABLE_ROWS = ("cos", "sin", "theta_ref", "m_x", "m_y", "R", "1/R",
               "d_x", "d_y", "R_i u_i + R_j u_j",
               "F_x", "F_y", "g", "v", "series_ok")
+(COS, SIN, THETA_REF, M_X, M_Y, R_SUM, INV_R, D_X, D_Y, ARC,
+ F_X, F_Y, G, V, SERIES_OK) = range(len(TABLE_ROWS))
 
 
 def pair_table(n_pairs: int) -> np.ndarray:
@@ -74,9 +76,9 @@ def pair_table(n_pairs: int) -> np.ndarray:
 
 @nb.njit(cache=True)
 def pair_directions(pos, rad, L, pairs, count, table, rank, angles):
-    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set rows 0-5 of its column:
+    """Orient each pair by ``rank`` (rank[i] < rank[j]) and set rows COS to INV_R of its column:
     (cos, sin, theta_ref) of its minimum-image d = x_j - x_i - m L (only if
-    ``angles``), the image m = round((x_j - x_i) / L) and R = R_i + R_j.
+    ``angles``), the image m = round((x_j - x_i) / L), R = R_i + R_j and 1/R.
 
     ``rank`` is the particles' index in the caller's order, so that a workspace that
     stores them permuted computes every theta_ij exactly as ``model.evaluate`` does.
@@ -90,14 +92,15 @@ def pair_directions(pos, rad, L, pairs, count, table, rank, angles):
         dy = pos[j, 1] - pos[i, 1]
         mx = round(dx / L)
         my = round(dy / L)
-        table[3, k] = mx
-        table[4, k] = my
-        table[5, k] = rad[i] + rad[j]
+        table[M_X, k] = mx
+        table[M_Y, k] = my
+        table[R_SUM, k] = rad[i] + rad[j]
+        table[INV_R, k] = 1.0 / table[R_SUM, k]
         if angles:
             theta = math.atan2(dy - my * L, dx - mx * L)
-            table[0, k] = math.cos(theta)
-            table[1, k] = math.sin(theta)
-            table[2, k] = theta
+            table[COS, k] = math.cos(theta)
+            table[SIN, k] = math.sin(theta)
+            table[THETA_REF, k] = theta
 
 
 @nb.njit(cache=True)
