@@ -181,3 +181,20 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
     assert "interrupted" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     table = pd.read_csv(out / "results.csv")
     assert len(table) == len(list((out / "packings").glob("*.h5"))) >= 1
+
+
+def test_a_store_made_with_another_protocol_is_refused(tmp_path):
+    out = tmp_path / "out"
+    f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
+    assert roughjam("sweep", f, "--workers", "1", timeout=600).returncode == 0
+    before = sorted(x.stat().st_mtime_ns for x in (out / "packings").glob("*.h5"))
+    f.write_text(f.read_text().replace("samples = 1", "samples = 2") + "[protocol]\ndphi = 2e-4\n")
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "was made with dphi = 0.0001, this sweep has 0.0002" in r.stderr
+    assert "set protocol.dphi = 0.0001" in r.stderr
+    assert sorted(x.stat().st_mtime_ns for x in (out / "packings").glob("*.h5")) == before
+    f.write_text(f.read_text().replace("dphi = 2e-4", "dphi = 0.0001"))
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 0 and "2 jammed, 0 failed, 0 raised, 2 already done" in r.stdout

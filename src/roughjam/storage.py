@@ -105,6 +105,12 @@ def load_packing(path: str | os.PathLike) -> Packing:
     return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire, **extra)
 
 
+def stored_params(path: str | os.PathLike) -> JamParams:
+    """The protocol parameters a packing file was made with."""
+    with h5py.File(path, "r") as f:
+        return _attrs(f.attrs, JamParams)
+
+
 def stored_measurements(path: str | os.PathLike) -> Measurements:
     """The measurements as written in the file (not recomputed)."""
     with h5py.File(path, "r") as f:

@@ -20,7 +20,8 @@ included with their reason), ``results.csv`` (one row per file) and
 ``aggregate.csv`` (mean and standard error over the jammed seeds of each point).
 A jam is finished exactly when its file exists, so a killed sweep restarted with
 the same command runs only what is missing, and the tables are rebuilt from the
-files: nothing is lost or counted twice.
+files: nothing is lost or counted twice.  A store whose files were made with other
+protocol parameters (a changed ``[protocol]``) is refused before any jam runs.
 """
 from __future__ import annotations
 
@@ -100,6 +101,28 @@ class Sweep:
 
     def pending(self):
         return [(p, s) for p, s in self.jobs() if not self.path(p, s).exists()]
+
+    def check_store(self) -> None:
+        """Raise SweepError if a finished jam of this sweep was made with other
+        protocol parameters than this sweep's (its results would be mixed in)."""
+        from .storage import stored_params
+
+        for p, s in self.jobs():
+            path = self.path(p, s)
+            if not path.exists():
+                continue
+            stored, wanted = stored_params(path), self.params(p)
+            for f in fields(JamParams):
+                old, new = getattr(stored, f.name), getattr(wanted, f.name)
+                if old != new:
+                    raise SweepError(
+                        f"{path.relative_to(self.output)} was made with {f.name} = {old!r}, "
+                        f"this sweep has {new!r}: set protocol.{f.name} = {_toml(old)} to go "
+                        f"on with this store, or use a new output folder")
+
+
+def _toml(v) -> str:
+    return str(v).lower() if isinstance(v, bool) else repr(v)
 
 
 def _number(v):
@@ -255,12 +278,16 @@ def _write_csv(df: pd.DataFrame, path: Path) -> None:
 def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None) -> dict:
     """Run every pending jam on Dask; return counts of jams done, failed, raised, skipped.
 
+    Raises SweepError, before any jam, if the store holds jams made with other protocol
+    parameters (``Sweep.check_store``).
+
     A jam that raises (a bug, not a failed jam) writes no file, so it runs again
     on the next invocation.
     """
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
+    sweep.check_store()
     todo = sweep.pending()
     counts = dict(done=0, failed=0, errors=0, remaining=len(todo),
                   skipped=len(sweep.jobs()) - len(todo))
@@ -335,6 +362,8 @@ def run_sweep(args) -> int:
         raise UsageError(f"{args.file}: {e}") from None
     try:
         counts = execute(sweep, args.scheduler, args.workers)
+    except SweepError as e:
+        raise UsageError(f"{args.file}: {e}") from None
     except KeyboardInterrupt:
         print(f"roughjam sweep: interrupted; finished jams are kept in {sweep.output}, "
               "run the same command to continue", file=sys.stderr)
