@@ -24,7 +24,10 @@ def repeat(n, pos, u, rad, L, pairs, table, count, params, rough, force):
     return V
 
 
-def best_of(f, trials=5):
+TRIALS = 9
+
+
+def best_of(f, trials=TRIALS):
     """Smallest wall time of ``trials`` calls (the machine is shared and noisy)."""
     times = []
     for _ in range(trials):
@@ -43,11 +46,11 @@ def per_eval(ws, s):
 
 
 def per_iteration(config, s):
-    """Seconds per FIRE step (the same deterministic run, repeated; best of five)."""
+    """Seconds per FIRE step (the same deterministic run, repeated; best of ``TRIALS``)."""
     iters = max(100, 1_000_000 // config.N)
     fire = rj.FireParams(tol=1e-300, max_iter=iters)
     steps = rj.Workspace(config, s, fire).minimise().iterations    # compile; may end early at V = 0
-    workspaces = iter([rj.Workspace(config, s, fire) for _ in range(5)])
+    workspaces = iter([rj.Workspace(config, s, fire) for _ in range(TRIALS)])
     return best_of(lambda: next(workspaces).minimise()) / steps
 
 

@@ -1,4 +1,8 @@
 """Physics of the jamming protocol: known limits and the paper's counting bounds."""
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -127,3 +131,23 @@ def test_speed_ups_keep_the_physics(surface, N):
         a, b = runs["fast"][q], runs["plain"][q]
         se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
         assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q
+
+
+DETERMINISM = """
+import hashlib
+import roughjam as rj
+from roughjam.protocol import JamParams, jam
+for surface in (rj.smooth_disks(), rj.Surface(n=10000, mu=1.0, eps=0.1)):
+    p = jam(surface, JamParams(N=32), 3)
+    print(p.fire_iterations, hashlib.sha256(p.config.positions.tobytes()).hexdigest())
+"""
+
+
+def test_a_jam_is_the_same_compiled_afresh_or_loaded_from_the_cache(tmp_path):
+    """Bit for bit: compiled code must not depend on what was compiled beside it (a
+    reassociating reduction did, so a seed's packing changed once the cache was warm)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    runs = [subprocess.run([sys.executable, "-c", DETERMINISM], env=env, capture_output=True,
+                           text=True, check=True, timeout=600).stdout for _ in range(2)]
+    assert list(tmp_path.rglob("*.nbi")), "the first run must fill the cache"
+    assert runs[0] == runs[1]

@@ -94,7 +94,7 @@ class FireResult:
     max_residual: float
 
 
-@nb.njit(cache=True, fastmath={"reassoc", "nsz"})
+@nb.njit(cache=True)
 def _residual_power(force, vel, inv_inertia, u):
     """One pass over the particles after a force evaluation.
 
