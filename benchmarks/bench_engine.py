@@ -17,10 +17,10 @@ SURFACES = {"frictionless": rj.smooth_disks(),
 
 
 @nb.njit
-def repeat(n, pos, u, rad, L, pairs, table, count, params, rough, force):
+def repeat(n, pos, arc, L, pairs, table, count, params, rough, force):
     V = 0.0
     for _ in range(n):
-        V += kernels.energy_forces(pos, u, rad, L, pairs, table, count, params, rough, force)
+        V += kernels.energy_forces(pos, arc, L, pairs, table, count, params, rough, force)
     return V
 
 
@@ -38,7 +38,7 @@ def best_of(f, trials=TRIALS):
 
 
 def per_eval(ws, s):
-    args = (ws.pos, ws.u, ws.radii, ws.L, ws.plist.pairs, ws.plist.table, ws.plist.count,
+    args = (ws.pos, ws.arc, ws.L, ws.plist.pairs, ws.plist.table, ws.plist.count,
             s.params, not s.smooth, ws.force)
     repeat(1, *args)
     n = max(10, 1_000_000 // ws.radii.size)

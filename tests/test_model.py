@@ -182,7 +182,7 @@ def test_stale_pair_table_gives_the_fresh_forces(turn):
     moved = pos.copy()
     moved[1] = pos[0] + 1.19 * np.array([np.cos(turn), np.sin(turn)])
     force = np.zeros((2, 3))
-    V = kernels.energy_forces(moved, u, rad, L, plist.pairs, plist.table, plist.count, s.params,
+    V = kernels.energy_forces(moved, rad * u, L, plist.pairs, plist.table, plist.count, s.params,
                               True, force)
     fresh = evaluate(Configuration(moved, u, rad, L), s)
     assert fresh.energy > 0
@@ -200,7 +200,7 @@ def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
     step = np.random.default_rng(1).normal(size=pos.shape)
     moved = pos + 0.49 * skin * step / np.linalg.norm(step, axis=1).max()
     force = np.zeros((config.N, 3))
-    V = kernels.energy_forces(moved, config.angles, config.radii, config.box_length,
+    V = kernels.energy_forces(moved, config.radii * config.angles, config.box_length,
                               plist.pairs, plist.table, plist.count, s.params, True, force)
     fresh = evaluate(Configuration(moved, config.angles, config.radii, config.box_length), s)
     assert V == pytest.approx(fresh.energy, rel=1e-10)

@@ -145,14 +145,14 @@ def rough_pair(dx, dy, R, a, theta, params):
 
 
 @nb.njit(cache=True)
-def _gather_rough(pos, u, rad, L, pairs, table, npairs):
+def _gather_rough(pos, arc, L, pairs, table, npairs):
     """Rows D_X, D_Y and ARC of the pair table: d_x, d_y and R_i u_i + R_j u_j."""
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
         dx, dy, _ = separation(i, j, k, pos, table, L)
         table[D_X, k] = dx
         table[D_Y, k] = dy
-        table[ARC, k] = rad[i] * u[i] + rad[j] * u[j]
+        table[ARC, k] = arc[i] + arc[j]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -180,16 +180,17 @@ def _rough_terms(table, npairs, params):
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force):
+def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
+    ``arc[i]`` = R_i u_i: the angles enter h only through these arc lengths.
     ``force[i] = (-dV/dx_i, -dV/dy_i, -(dV/du_i) / R_i)``: the torque in units of a
     force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must
     hold every pair that can touch.  Three passes over the pair table
     (``neighbours.TABLE_ROWS``): gather each pair's geometry, evaluate every pair at
     once (``_rough_terms``, vectorised), scatter to the particles.
     """
-    _gather_rough(pos, u, rad, L, pairs, table, npairs)
+    _gather_rough(pos, arc, L, pairs, table, npairs)
     _rough_terms(table, npairs, params)
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
@@ -242,9 +243,10 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, u, rad, L, pairs, table, npairs, params, rough, force):
-    """V and ``force`` (N x 3: F_x, F_y, tau / R): the rough kernel, or the harmonic-disk
-    one when not ``rough`` (mu = 0)."""
+def energy_forces(pos, arc, L, pairs, table, npairs, params, rough, force):
+    """V and ``force`` (N x 3: F_x, F_y, tau / R) from the centres and the arc lengths
+    ``arc`` = R_i u_i: the rough kernel, or the harmonic-disk one when not ``rough``
+    (mu = 0)."""
     if rough:
-        return energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force)
+        return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)
     return energy_forces_smooth(pos, L, pairs, table, npairs, force)

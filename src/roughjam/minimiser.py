@@ -136,15 +136,16 @@ def _residual_power(force, vel, inv_inertia, u):
 
 
 @nb.njit(cache=True)
-def _forces(pos, u, rad, L, pairs, table, npairs, params, force):
-    """V and ``force``: the harmonic-disk kernel when ``u`` is None, else the rough one."""
+def _forces(pos, u, arc, L, pairs, table, npairs, params, force):
+    """V and ``force``: the harmonic-disk kernel when ``u`` is None, else the rough one
+    (from the arc lengths ``arc`` = R_i u_i)."""
     if u is None:
         return kernels.energy_forces_smooth(pos, L, pairs, table, npairs, force)
-    return kernels.energy_forces_rough(pos, u, rad, L, pairs, table, npairs, params, force)
+    return kernels.energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)
 
 
 @nb.njit(cache=True)
-def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
+def fire_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
               angles, vel, force, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
 
@@ -160,7 +161,8 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
     ``c = [tol, max_iter, dt_max, dt_min, n_delay, f_inc, f_dec, alpha_start, f_alpha,
     1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V + K < floor, K the
     kinetic energy (FIRE never raises V + K, up to the integration error).
-    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt.  ``u`` None (frictionless
+    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt; ``arc`` holds R_i u_i, set from
+    ``u`` here and after every move, for the kernel.  ``u`` None (frictionless
     disks) compiles a loop over the translations alone (numba prunes the ``u is None``
     branches), with the angles fixed.  Returns a status code.
     """
@@ -169,6 +171,9 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
     floor = c[10]
     dt, alpha, n_pos, it, npairs, scale = st[0], st[1], st[2], st[3], int(st[4]), st[7]
     N = pos.shape[0]
+    if u is not None:
+        for i in range(N):
+            arc[i] = rad[i] * u[i]
     status = CONVERGED
     limit = displacement_limit(rad, reach, skin, scale)
     if limit <= 0.0 or max_displacement2(pos, ref, scale) > limit * limit:
@@ -177,7 +182,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
         if npairs > pairs.shape[0]:
             status = LIST_FULL
     if status == CONVERGED:
-        V = _forces(pos, u, rad, L, pairs, table, npairs, params, force)
+        V = _forces(pos, u, arc, L, pairs, table, npairs, params, force)
     else:
         V = math.inf
     res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
@@ -210,6 +215,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
                 vel[i, 1] = 0.0
                 if u is not None:
                     u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
+                    arc[i] = rad[i] * u[i]
                     vel[i, 2] = 0.0
             vv, av = 0.0, 0.0
         kicked2 = vv + 2.0 * dt * av + dt * dt * aa          # |v + dt a|^2
@@ -228,6 +234,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
                 vt = keep * vel[i, 2] + cu * force[i, 2]
                 vel[i, 2] = vt
                 u[i] += dt * vt * inv_rad[i]
+                arc[i] = rad[i] * u[i]
             d2 = (pos[i, 0] - scale * ref[i, 0]) ** 2 + (pos[i, 1] - scale * ref[i, 1]) ** 2
             moved2 = max(moved2, d2)
         it += 1
@@ -237,7 +244,7 @@ def fire_loop(pos, u, rad, inv_rad, L, params, reach, skin, pairs, table, ref, r
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = _forces(pos, u, rad, L, pairs, table, npairs, params, force)
+        V = _forces(pos, u, arc, L, pairs, table, npairs, params, force)
         res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
                                                               res, scale)
@@ -275,6 +282,7 @@ class Workspace:
         self.vel = np.zeros((config.N, 3))
         self.force = np.zeros((config.N, 3))          # F_x, F_y, tau_i / R_i
         self.inv_rad = 1.0 / self.radii
+        self.arc = self.radii * self.u                  # R_i u_i, kept by fire_loop
         # the smallest side for which the minimum-image convention holds
         self.min_box_length = 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
         self._constants = {}
@@ -366,10 +374,10 @@ class Workspace:
                        self.plist.count, 0.0, 0.0, self.plist.scale])
         self.vel.fill(0.0)
         while True:
-            status = fire_loop(self.pos, self.u if rough else None, self.radii, self.inv_rad,
-                               self.L, params, self.reach, self.skin, self.plist.pairs,
-                               self.plist.table, self.plist.ref, self.plist.rank,
-                               self.plist.angles, self.vel, self.force, st, c)
+            status = fire_loop(self.pos, self.u if rough else None, self.arc, self.radii,
+                               self.inv_rad, self.L, params, self.reach, self.skin,
+                               self.plist.pairs, self.plist.table, self.plist.ref,
+                               self.plist.rank, self.plist.angles, self.vel, self.force, st, c)
             if status == LIST_FULL or (status == CONVERGED and confirm and self._stale(st)):
                 self.plist.build(self.pos, self.radii, self.L)
                 st[4], st[7] = self.plist.count, 1.0
