@@ -156,7 +156,7 @@ def _gather_rough(pos, arc, L, pairs, table, npairs):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _rough_terms(table, npairs, params):
+def _evaluate_pairs(table, npairs, params):
     """Rows F_X, F_Y, G, V of the pair table (``rough_terms`` of every pair) and
     SERIES_OK, 1 where the angle series holds (0: the pair needs atan2).  No branches,
     no division but 1/r, and contiguous rows, so that the compiler vectorises it;
@@ -188,10 +188,10 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
     force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must
     hold every pair that can touch.  Three passes over the pair table
     (``neighbours.TABLE_ROWS``): gather each pair's geometry, evaluate every pair at
-    once (``_rough_terms``, vectorised), scatter to the particles.
+    once (``_evaluate_pairs``, vectorised), scatter to the particles.
     """
     _gather_rough(pos, arc, L, pairs, table, npairs)
-    _rough_terms(table, npairs, params)
+    _evaluate_pairs(table, npairs, params)
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
