@@ -3,7 +3,9 @@
 The machine is shared and noisy, so a speed-up is a ratio against a baseline measured
 beside it: each round runs the baseline checkout's own ``bench_engine.py`` and then this
 one's, each in a fresh process with its own ``src`` first on the path; the table keeps
-the best of the rounds for each.
+the best of the rounds for each.  Each checkout is timed by its own ``bench_engine.py``, so
+compare checkouts whose ``bench_engine.TRIALS`` agree (set the baseline's by hand if not):
+a best of more trials reads faster.
 Usage:
     git worktree add /tmp/base <revision>
     python benchmarks/ab_engine.py /tmp/base [--sizes 128,1024] [--rounds 5]

@@ -219,3 +219,14 @@ def test_asin_series_is_exact_to_rounding_within_its_range():
     series = np.array([kernels.asin_series(v) for v in x])
     exact = np.arcsin(x)
     assert np.all(np.abs(series - exact) <= 4 * np.spacing(np.abs(exact)))
+
+
+def test_harmonic_disk_kernel_clears_the_torque_column(config):
+    plist = PairList(config.N, 1.0, 0.1)
+    pos = config.positions.copy()
+    plist.build(pos, config.radii, config.box_length)
+    force = np.full((config.N, 3), 7.0)
+    kernels.energy_forces(pos, config.radii * config.angles, config.box_length, plist.pairs,
+                          plist.table, plist.count, np.zeros(6), False, force)
+    assert np.all(force[:, 2] == 0.0)
+    assert np.allclose(force[:, :2], evaluate(config, smooth_disks()).forces, rtol=0, atol=1e-15)

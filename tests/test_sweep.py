@@ -198,3 +198,13 @@ def test_a_store_made_with_another_protocol_is_refused(tmp_path):
     f.write_text(f.read_text().replace("dphi = 2e-4", "dphi = 0.0001"))
     r = roughjam("sweep", f, "--workers", "1", timeout=600)
     assert r.returncode == 0 and "2 jammed, 0 failed, 0 raised, 2 already done" in r.stdout
+
+
+def test_an_unreadable_packing_file_in_the_store_is_one_line(tmp_path):
+    out = tmp_path / "out"
+    f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
+    sweep = load_sweep(f)
+    sweep.path(sweep.points[0], 0).write_bytes(b"not an HDF5 file")
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "is not a readable packing file" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -104,6 +104,7 @@ def energy_forces_smooth(pos, L, pairs, table, npairs, force):
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
+        force[i, 2] = 0.0
     V = 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
@@ -239,7 +240,6 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
         out[c, 6] = fp
         c += 1
     return c
-
 
 
 @nb.njit(cache=True)

@@ -282,7 +282,7 @@ class Workspace:
         self.vel = np.zeros((config.N, 3))
         self.force = np.zeros((config.N, 3))          # F_x, F_y, tau_i / R_i
         self.inv_rad = 1.0 / self.radii
-        self.arc = self.radii * self.u                  # R_i u_i, kept by fire_loop
+        self.arc = self.radii * self.u      # R_i u_i, kept by fire_loop on rough surfaces
         # the smallest side for which the minimum-image convention holds
         self.min_box_length = 2.0 * (2.0 * float(self.radii.max()) * self.reach + self.skin)
         self._constants = {}

@@ -14,7 +14,7 @@ that the rough kernel needs only the small angle turned since then
 (``kernels.asin_series``), not a full atan2; its periodic image
 m = round((x_j - x_i) / L), so that until the next build the minimum-image
 separation is d = x_j - x_i - m L without any branch, also after the box is
-rescaled; R = R_i + R_j; and rows of scratch space where the rough kernel
+rescaled; R = R_i + R_j and 1/R; and rows of scratch space where the rough kernel
 gathers and evaluates the pairs.
 
 An affine rescaling x -> lambda x of the box keeps the list valid.  With

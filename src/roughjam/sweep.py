@@ -56,7 +56,7 @@ OBSERVABLES = ["phi_J", "z_J", "n_m", "n_rattlers", "pressure"]
 
 
 class SweepError(ValueError):
-    """An invalid sweep file: one line naming the key."""
+    """An invalid sweep file, or a store it cannot go on with: one line naming the key."""
 
 
 @dataclass(frozen=True)
@@ -111,14 +111,18 @@ class Sweep:
             path = self.path(p, s)
             if not path.exists():
                 continue
-            stored, wanted = stored_params(path), self.params(p)
+            try:
+                stored = stored_params(path)
+            except (OSError, KeyError) as e:
+                raise SweepError(f"{path} is not a readable packing file ({e})") from None
+            wanted = self.params(p)
             for f in fields(JamParams):
                 old, new = getattr(stored, f.name), getattr(wanted, f.name)
                 if old != new:
-                    raise SweepError(
-                        f"{path.relative_to(self.output)} was made with {f.name} = {old!r}, "
-                        f"this sweep has {new!r}: set protocol.{f.name} = {_toml(old)} to go "
-                        f"on with this store, or use a new output folder")
+                    fix = (f"set protocol.{f.name} = {_toml(old)} to go on with this store, or "
+                           if f.name in PROTOCOL_KEYS else "")
+                    raise SweepError(f"{path.relative_to(self.output)} was made with {f.name} = "
+                                     f"{old!r}, this sweep has {new!r}: {fix}use a new output folder")
 
 
 def _toml(v) -> str:
