@@ -17,10 +17,10 @@ SURFACES = {"frictionless": rj.smooth_disks(),
 
 
 @nb.njit
-def repeat(n, pos, arc, L, pairs, table, count, params, rough, force):
+def repeat(n, pos, arc, L, pairs, table, count, params, force):
     V = 0.0
     for _ in range(n):
-        V += kernels.energy_forces(pos, arc, L, pairs, table, count, params, rough, force)
+        V += kernels.energy_forces(pos, arc, L, pairs, table, count, params, force)
     return V
 
 
@@ -38,8 +38,8 @@ def best_of(f, trials=TRIALS):
 
 
 def per_eval(ws, s):
-    args = (ws.pos, ws.arc, ws.L, ws.plist.pairs, ws.plist.table, ws.plist.count,
-            s.params, not s.smooth, ws.force)
+    args = (ws.pos, None if s.smooth else ws.arc, ws.L, ws.plist.pairs, ws.plist.table,
+            ws.plist.count, s.params, ws.force)
     repeat(1, *args)
     n = max(10, 1_000_000 // ws.radii.size)
     return best_of(lambda: repeat(n, *args)) / n

@@ -183,7 +183,7 @@ def test_stale_pair_table_gives_the_fresh_forces(turn):
     moved[1] = pos[0] + 1.19 * np.array([np.cos(turn), np.sin(turn)])
     force = np.zeros((2, 3))
     V = kernels.energy_forces(moved, rad * u, L, plist.pairs, plist.table, plist.count, s.params,
-                              True, force)
+                              force)
     fresh = evaluate(Configuration(moved, u, rad, L), s)
     assert fresh.energy > 0
     assert V == pytest.approx(fresh.energy, rel=1e-12)
@@ -201,7 +201,7 @@ def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
     moved = pos + 0.49 * skin * step / np.linalg.norm(step, axis=1).max()
     force = np.zeros((config.N, 3))
     V = kernels.energy_forces(moved, config.radii * config.angles, config.box_length,
-                              plist.pairs, plist.table, plist.count, s.params, True, force)
+                              plist.pairs, plist.table, plist.count, s.params, force)
     fresh = evaluate(Configuration(moved, config.angles, config.radii, config.box_length), s)
     assert V == pytest.approx(fresh.energy, rel=1e-10)
     assert np.abs(force[:, :2] - fresh.forces).max() <= 1e-9 * np.abs(fresh.forces).max()
@@ -226,7 +226,7 @@ def test_harmonic_disk_kernel_clears_the_torque_column(config):
     pos = config.positions.copy()
     plist.build(pos, config.radii, config.box_length)
     force = np.full((config.N, 3), 7.0)
-    kernels.energy_forces(pos, config.radii * config.angles, config.box_length, plist.pairs,
-                          plist.table, plist.count, np.zeros(6), False, force)
+    kernels.energy_forces(pos, None, config.box_length, plist.pairs, plist.table, plist.count,
+                          np.zeros(6), force)
     assert np.all(force[:, 2] == 0.0)
     assert np.allclose(force[:, :2], evaluate(config, smooth_disks()).forces, rtol=0, atol=1e-15)

@@ -80,8 +80,8 @@ def test_pair_table_holds_up_to_the_displacement_limit_after_a_compression():
     step = np.random.default_rng(0).normal(size=ws.pos.shape)
     ws.pos += 0.999 * limit * step / np.linalg.norm(step, axis=1, keepdims=True)
     force = np.zeros((len(ws.pos), 3))
-    V = kernels.energy_forces(ws.pos, ws.radii * ws.u, ws.L, ws.plist.pairs, ws.plist.table,
-                              ws.plist.count, np.zeros(6), False, force)
+    V = kernels.energy_forces(ws.pos, None, ws.L, ws.plist.pairs, ws.plist.table,
+                              ws.plist.count, np.zeros(6), force)
     c = ws.config
     fresh = evaluate(Configuration(c.positions % ws.L, c.angles, c.radii, ws.L), smooth_disks())
     back = np.argsort(ws.order)

@@ -243,10 +243,10 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, arc, L, pairs, table, npairs, params, rough, force):
+def energy_forces(pos, arc, L, pairs, table, npairs, params, force):
     """V and ``force`` (N x 3: F_x, F_y, tau / R) from the centres and the arc lengths
-    ``arc`` = R_i u_i: the rough kernel, or the harmonic-disk one when not ``rough``
-    (mu = 0)."""
-    if rough:
-        return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)
-    return energy_forces_smooth(pos, L, pairs, table, npairs, force)
+    ``arc`` = R_i u_i: the rough kernel, or with ``arc`` None the harmonic-disk one
+    (mu = 0), chosen when numba compiles the call (it prunes the ``is None`` branch)."""
+    if arc is None:
+        return energy_forces_smooth(pos, L, pairs, table, npairs, force)
+    return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)

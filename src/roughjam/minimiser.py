@@ -136,15 +136,6 @@ def _residual_power(force, vel, inv_inertia, u):
 
 
 @nb.njit(cache=True)
-def _forces(pos, u, arc, L, pairs, table, npairs, params, force):
-    """V and ``force``: the harmonic-disk kernel when ``u`` is None, else the rough one
-    (from the arc lengths ``arc`` = R_i u_i)."""
-    if u is None:
-        return kernels.energy_forces_smooth(pos, L, pairs, table, npairs, force)
-    return kernels.energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)
-
-
-@nb.njit(cache=True)
 def fire_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
               angles, vel, force, st, c):
     """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
@@ -162,9 +153,9 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, r
     1/inertia, floor]``: FIRE also stops (BELOW_FLOOR) once V + K < floor, K the
     kinetic energy (FIRE never raises V + K, up to the integration error).
     ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt; ``arc`` holds R_i u_i, set from
-    ``u`` here and after every move, for the kernel.  ``u`` None (frictionless
-    disks) compiles a loop over the translations alone (numba prunes the ``u is None``
-    branches), with the angles fixed.  Returns a status code.
+    ``u`` here and after every move, for the kernel.  ``u`` and ``arc`` None
+    (frictionless disks) compile a loop over the translations alone (numba prunes the
+    ``is None`` branches), with the angles fixed.  Returns a status code.
     """
     tol, max_iter, dt_max, dt_min = c[0], c[1], c[2], c[3]
     n_delay, f_inc, f_dec, a0, f_alpha, inv_inertia = c[4], c[5], c[6], c[7], c[8], c[9]
@@ -182,7 +173,7 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, r
         if npairs > pairs.shape[0]:
             status = LIST_FULL
     if status == CONVERGED:
-        V = _forces(pos, u, arc, L, pairs, table, npairs, params, force)
+        V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
     else:
         V = math.inf
     res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
@@ -244,7 +235,7 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, r
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-        V = _forces(pos, u, arc, L, pairs, table, npairs, params, force)
+        V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
         res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
     st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7] = (dt, alpha, n_pos, it, npairs, V,
                                                               res, scale)
@@ -374,7 +365,8 @@ class Workspace:
                        self.plist.count, 0.0, 0.0, self.plist.scale])
         self.vel.fill(0.0)
         while True:
-            status = fire_loop(self.pos, self.u if rough else None, self.arc, self.radii,
+            status = fire_loop(self.pos, self.u if rough else None,
+                               self.arc if rough else None, self.radii,
                                self.inv_rad, self.L, params, self.reach, self.skin,
                                self.plist.pairs, self.plist.table, self.plist.ref,
                                self.plist.rank, self.plist.angles, self.vel, self.force, st, c)

@@ -125,8 +125,9 @@ def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     """V_N, forces F_i = -dV/dx_i and torques tau_i = -dV/du_i of a configuration."""
     pos, plist, reach = _pair_list(config, surface)
     force = np.zeros((config.N, 3))
-    V = kernels.energy_forces(pos, config.radii * config.angles, config.box_length, plist.pairs,
-                              plist.table, plist.count, surface.params, not surface.smooth, force)
+    arc = None if surface.smooth else config.radii * config.angles
+    V = kernels.energy_forces(pos, arc, config.box_length, plist.pairs, plist.table, plist.count,
+                              surface.params, force)
     return Evaluation(float(V), force[:, :2].copy(), force[:, 2] * config.radii)
 
 
