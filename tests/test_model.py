@@ -4,7 +4,7 @@ import pytest
 from roughjam import Configuration, Surface, contacts, evaluate, smooth_disks
 from roughjam import kernels
 from roughjam.kernels import overlap
-from roughjam.neighbours import PairList
+from roughjam.neighbours import R_SUM, PairList
 
 from conftest import random_configuration
 
@@ -230,3 +230,24 @@ def test_harmonic_disk_kernel_clears_the_torque_column(config):
                           np.zeros(6), force)
     assert np.all(force[:, 2] == 0.0)
     assert np.allclose(force[:, :2], evaluate(config, smooth_disks()).forces, rtol=0, atol=1e-15)
+
+
+def test_harmonic_disk_loops_with_and_without_the_contact_branch_agree_bit_for_bit():
+    c = random_configuration(N=200, phi=0.8)
+    plist = PairList(c.N, 1.0, 0.3)
+    pos = c.positions.copy()
+    plist.build(pos, c.radii, c.box_length)
+    d = pos[plist.pairs[:plist.count, 1]] - pos[plist.pairs[:plist.count, 0]]
+    d -= c.box_length * np.round(d / c.box_length)
+    apart = np.hypot(d[:, 0], d[:, 1]) >= plist.table[R_SUM, :plist.count]
+    assert 0.2 < apart.mean() < 0.8          # both kinds of pairs are in the list
+    out = []
+    for skip_apart in (True, False):
+        force = np.full((c.N, 3), 7.0)
+        V = kernels.smooth_pairs(pos, c.box_length, plist.pairs, plist.table, plist.count, force,
+                                 skip_apart)
+        out.append((V, force))
+    (V0, F0), (V1, F1) = out
+    assert V0 == V1 and np.array_equal(F0, F1)
+    V, F = harmonic_disks(c)
+    assert V1 == pytest.approx(V, rel=1e-13) and np.allclose(F1[:, :2], F, atol=1e-13)

@@ -98,28 +98,59 @@ def asin_series(x):
     return x * (q0 + z4 * (q1 + z4 * C8))
 
 
+BRANCH_FREE_PAIRS = 12_000     # from this many pairs on, the harmonic-disk loop is branch-free
+
+
+@nb.njit(cache=True, inline="always")
+def _smooth_pair(i, j, dx, dy, r, h, force):
+    """Adds the force of a pair at distance r with overlap h <= 0 to ``force``; returns h^2 / 2."""
+    a = -h / r
+    force[j, 0] += a * dx
+    force[j, 1] += a * dy
+    force[i, 0] -= a * dx
+    force[i, 1] -= a * dy
+    return 0.5 * h * h
+
+
 @nb.njit(cache=True)
 def energy_forces_smooth(pos, L, pairs, table, npairs, force):
-    """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``."""
+    """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``.
+
+    ``smooth_pairs``, skipping the pairs apart below ``BRANCH_FREE_PAIRS`` pairs."""
+    return smooth_pairs(pos, L, pairs, table, npairs, force, npairs < BRANCH_FREE_PAIRS)
+
+
+@nb.njit(cache=True, inline="always")
+def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
+    """``energy_forces_smooth`` by one of two loops that give the same bits.
+
+    With ``skip_apart`` a pair with r^2 >= R^2 is skipped; without, every pair is
+    evaluated with h = min(r - R, 0), and a pair apart (r >= R exactly) adds exactly
+    +-0.  The branch on contact is often mispredicted, and once the pair loop's data
+    (32 bytes a pair) no longer fits a core's L2 cache each misprediction also stalls
+    the loads of the next pairs: the branch-free loop is 5 % slower per pair at
+    N = 1024 and 30 % faster at N = 16384 (``benchmarks/bench_engine.py``).
+    """
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
     V = 0.0
+    if skip_apart:
+        for k in range(npairs):
+            i, j = pairs[k, 0], pairs[k, 1]
+            dx, dy, r2 = separation(i, j, k, pos, table, L)
+            R = table[R_SUM, k]
+            if r2 >= R * R:
+                continue
+            r = math.sqrt(r2)
+            V += _smooth_pair(i, j, dx, dy, r, r - R, force)
+        return V
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
         dx, dy, r2 = separation(i, j, k, pos, table, L)
-        R = table[R_SUM, k]
-        if r2 >= R * R:
-            continue
         r = math.sqrt(r2)
-        h = r - R
-        V += 0.5 * h * h
-        a = -h / r
-        force[j, 0] += a * dx
-        force[j, 1] += a * dy
-        force[i, 0] -= a * dx
-        force[i, 1] -= a * dy
+        V += _smooth_pair(i, j, dx, dy, r, min(r - table[R_SUM, k], 0.0), force)
     return V
 
 
