@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from roughjam import FireParams, Surface, evaluate, smooth_disks
-from roughjam.analysis import analyse, find_rattlers
+from roughjam.analysis import analyse, equilibrium_matrix, find_rattlers
 from roughjam.protocol import JamParams, jam
+
+from conftest import random_configuration
 
 
 @pytest.fixture(scope="module")
@@ -66,13 +68,48 @@ def test_rough_packing_is_in_the_window_and_at_force_balance(rough):
     assert rough.params.v_low < e.energy / rough.params.N < rough.params.v_high
 
 
+def floppy_modes(packing) -> int:
+    """3 N' - 2 - rank A: the linear floppy modes of a rough packing's contact network."""
+    A, _ = equilibrium_matrix(packing.config, packing.surface, packing.analysis)
+    s = np.linalg.svd(A, compute_uv=False)
+    return A.shape[0] - 2 - int(np.sum(s > 1e-9 * s[0]))
+
+
 def test_rough_packing_obeys_counting_bounds(rough):
+    """Force balance needs a state of self-stress: 2 N_c - N_m > rank A, which is the paper's
+    2 N_c - N_m >= 3 N' - 1 when the network has no linear floppy mode (rank A = 3 N' - 2);
+    each floppy mode, held at second order by the profile's curvature, lowers the bound by one."""
     m = rough.analysis.measurements
     n_prime = rough.params.N - m.n_rattlers
-    assert 2 * m.n_contacts - m.n_mobilised >= 3 * n_prime - 1     # force balance
+    floppy = floppy_modes(rough)
+    assert floppy >= 0
+    assert 2 * m.n_contacts - m.n_mobilised + floppy >= 3 * n_prime - 1
     assert m.z_J <= 6.0
     if rough.surface.eps == 0.25:
         assert m.n_m == 0.0
+
+
+def test_papers_counting_bound_holds_on_average():
+    """z_J >= 3 + n_m (paper) over an ensemble, where a packing with floppy modes is rare."""
+    slack = []
+    for seed in range(6):
+        p = jam(Surface(n=10000, mu=0.5, eps=0.1), JamParams(N=32), seed=seed)
+        m = p.analysis.measurements
+        slack.append(2 * m.n_contacts - m.n_mobilised - 3 * (32 - m.n_rattlers) + 1)
+    assert np.mean(slack) >= 0.0
+
+
+def test_equilibrium_matrix_gives_the_forces_of_the_contacts():
+    for surface in (Surface(n=10000, mu=0.5, eps=0.1), smooth_disks()):
+        c = random_configuration(N=24, phi=0.9, seed=3)
+        a = analyse(c, surface, rattler_threshold=0)
+        A, f = equilibrium_matrix(c, surface, a)
+        e = evaluate(c, surface)
+        generalised = np.column_stack([e.forces, e.torques / c.radii]).ravel()
+        assert a.kept.all() and np.abs(e.forces).max() > 1e-3
+        assert np.allclose(A @ f, generalised, rtol=0, atol=1e-10)
+        assert A.shape[1] == (a.measurements.n_contacts if surface.smooth else
+                              2 * a.measurements.n_contacts - a.measurements.n_mobilised)
 
 
 def test_failed_jam_is_reported_not_a_packing():

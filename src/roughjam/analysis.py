@@ -7,6 +7,9 @@ mobilised (omega on a linear piece of the profile):
 
 The pressure is the virial one, P = -dV/dA = sum_c r_c f_n,c / (2 L^2) (an
 affine dilation leaves every theta_ij unchanged).
+
+``equilibrium_matrix`` maps the contact forces to the forces and torques they exert
+on the non-rattlers, for counting states of self-stress and floppy modes.
 """
 from __future__ import annotations
 
@@ -88,3 +91,54 @@ def analyse(config: Configuration, surface: Surface, rattler_threshold: int = 2)
         max_residual=float(residual.max()),
     )
     return Analysis(m, rattler, ct, kept)
+
+
+def equilibrium_matrix(config: Configuration, surface: Surface,
+                       analysis: Analysis) -> tuple[np.ndarray, np.ndarray]:
+    """(A, f): the force-balance equations of the non-rattlers, A f = (F, tau / R).
+
+    Rows: F_x, F_y and tau / R of each non-rattler, in index order.  Columns: the
+    unknowns of the contacts between non-rattlers.  With n the unit vector from i to j,
+    t = (-n_y, n_x), r = |d| and R = R_i + R_j, the force on j is f_n n + f_t t
+    (minus that on i) and tau_i / R_i = tau_j / R_j = -h f'(omega) = -f_t r / R, so
+
+        column of f_n:  +n on j, -n on i
+        column of f_t:  +t on j, -t on i, -r / R on the torques of i and j.
+
+    A contact has the two unknowns (f_n, f_t), the paper's counting; a fully mobilised
+    one has f_t = (f_t / f_n) f_n fixed by the profile, hence the single column
+    f_n-column + (f_t / f_n) f_t-column; on smooth disks (mu = 0) only f_n.  ``f`` holds
+    the packing's contact forces in the same order, so A f is their total generalised
+    force (~0 at force balance).  Each null vector of A is a state of self-stress; A has
+    at most 3 N' - 2 independent rows (sum_i F_i = 0 identically), and 3 N' - 2 - rank A
+    counts the linear floppy modes (for mu > 0).  The paper's count 2 N_c - N_m >= 3 N' - 1
+    assumes rank A = 3 N' - 2.
+    """
+    ct, k = analysis.contacts, analysis.kept
+    row = np.cumsum(~analysis.rattler) - 1
+    i, j = ct.i[k], ct.j[k]
+    d = config.positions[j] - config.positions[i]
+    d -= config.box_length * np.round(d / config.box_length)
+    r = np.linalg.norm(d, axis=1)
+    n = d / r[:, None]
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+
+    def columns(vec, torque):
+        out = np.zeros((3 * int((~analysis.rattler).sum()), len(i)))
+        m = np.arange(len(i))
+        for a in range(2):
+            out[3 * row[j] + a, m] = vec[:, a]
+            out[3 * row[i] + a, m] = -vec[:, a]
+        out[3 * row[i] + 2, m] = torque
+        out[3 * row[j] + 2, m] = torque
+        return out
+
+    normal = columns(n, 0.0)
+    f_n, f_t = ct.f_n[k], ct.f_t[k]
+    if surface.smooth:
+        return normal, f_n
+    tangential = columns(t, -r / (config.radii[i] + config.radii[j]))
+    mob = ct.mobilised[k]
+    A = np.hstack([normal[:, ~mob], tangential[:, ~mob],
+                   normal[:, mob] + (f_t[mob] / f_n[mob]) * tangential[:, mob]])
+    return A, np.concatenate([f_n[~mob], f_t[~mob], f_n[mob]])
