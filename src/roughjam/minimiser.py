@@ -56,7 +56,7 @@ class FireParams:
     f_dec: float = 0.5
     alpha_start: float = 0.1
     f_alpha: float = 0.99
-    skin: float = 0.2
+    skin: float = 0.05
     h_ref: float = 4e-5
     inertia: float = 1.0
 
