@@ -211,8 +211,7 @@ def test_asin_series_is_exact_to_rounding_within_its_range():
     from fractions import Fraction
     from math import factorial
 
-    coefficients = [kernels.C0, kernels.C1, kernels.C2, kernels.C3, kernels.C4, kernels.C5,
-                    kernels.C6, kernels.C7, kernels.C8]
+    coefficients = [kernels.C0, kernels.C1, kernels.C2, kernels.C3, kernels.C4]
     for k, c in enumerate(coefficients):
         assert c == float(Fraction(factorial(2 * k), 4**k * factorial(k) ** 2 * (2 * k + 1)))
     x = np.linspace(-kernels.T_MAX, kernels.T_MAX, 2001)

@@ -73,29 +73,27 @@ def separation(i, j, k, pos, table, L):
     return dx, dy, dx * dx + dy * dy
 
 
-T_MAX = 0.125           # |x| <= T_MAX: 9 terms of the asin series, remainder < 1e-19
+T_MAX = 0.03            # |x| <= T_MAX: 5 terms of the asin series, remainder < 5e-19
 # asin(x) = sum_k C_k x^(2k+1), C_k = (2k)! / (4^k (k!)^2 (2k + 1))
 C0, C1, C2, C3, C4 = 1.0, 1.0 / 6.0, 3.0 / 40.0, 5.0 / 112.0, 35.0 / 1152.0
-C5, C6, C7, C8 = 63.0 / 2816.0, 231.0 / 13312.0, 143.0 / 10240.0, 6435.0 / 557056.0
 
 
 @nb.njit(cache=True, inline="always")
 def asin_series(x):
-    """asin(x) = sum_k C_k x^(2k+1), k < 9, by Estrin's scheme; exact to rounding
-    for |x| <= T_MAX = 0.125.
+    """asin(x) = sum_k C_k x^(2k+1), k < 5, by Estrin's scheme; exact to rounding
+    for |x| <= T_MAX = 0.03 (the first term left out, C_5 x^11, is below 0.1 ulp).
 
     The pair angle is theta = theta_ref + asin(x), x = (c d_y - s d_x) / r = sin(theta -
     theta_ref), with (c, s) = (cos, sin) theta_ref stored at the list build: a turn of
-    7 degrees since then, more than a skin allows at contact; beyond it (or for a turn
-    past 90 degrees, c d_x + s d_y <= 0) the kernel uses atan2.  1/r is needed for the
-    forces anyway, so the angle costs no division.
+    1.7 degrees since then, more than the default skin (0.05 R_min, so relative moves of
+    at most 0.025 R_min before a rebuild) allows at contact; beyond it (or for a turn
+    past 90 degrees, c d_x + s d_y <= 0) the kernel uses atan2, so a larger skin is
+    exact too, only slower.  1/r is needed for the forces anyway, so the angle costs no
+    division.
     """
     z = x * x
     z2 = z * z
-    z4 = z2 * z2
-    q0 = (C0 + z * C1) + z2 * (C2 + z * C3)
-    q1 = (C4 + z * C5) + z2 * (C6 + z * C7)
-    return x * (q0 + z4 * (q1 + z4 * C8))
+    return x * ((C0 + z * C1) + z2 * ((C2 + z * C3) + z2 * C4))
 
 
 BRANCH_FREE_PAIRS = 12_000     # from this many pairs on, the harmonic-disk loop is branch-free
