@@ -122,10 +122,10 @@ def equilibrium_matrix(config: Configuration, surface: Surface,
     r = np.linalg.norm(d, axis=1)
     n = d / r[:, None]
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    rows, m = 3 * int(row[-1] + 1), np.arange(len(i))
 
     def columns(vec, torque):
-        out = np.zeros((3 * int((~analysis.rattler).sum()), len(i)))
-        m = np.arange(len(i))
+        out = np.zeros((rows, len(i)))
         for a in range(2):
             out[3 * row[j] + a, m] = vec[:, a]
             out[3 * row[i] + a, m] = -vec[:, a]
