@@ -13,9 +13,10 @@ from roughjam.protocol import JamParams, jam
 from conftest import random_configuration
 
 
-@pytest.fixture(scope="module")
-def frictionless():
-    return [jam(smooth_disks(), JamParams(N=128), seed=s) for s in range(5)]
+@pytest.fixture(scope="module", params=["fire", "lbfgs"])
+def frictionless(request):
+    return [jam(smooth_disks(), JamParams(N=128, minimiser=request.param), seed=s)
+            for s in range(5)]
 
 
 def test_frictionless_jams_are_isostatic(frictionless):
@@ -54,10 +55,11 @@ ROUGH = [(10, 0.5, 0.1), (10, 1.0, 0.01), (10000, 0.5, 0.1), (10000, 2.0, 0.1),
          (10000, 1.0, 0.01), (10000, 1.0, 0.25)]
 
 
-@pytest.fixture(scope="module", params=ROUGH, ids=lambda p: "n=%s mu=%s eps=%s" % p)
+@pytest.fixture(scope="module", params=[(*r, m) for m in ("fire", "lbfgs") for r in ROUGH],
+                ids=lambda p: "n=%s mu=%s eps=%s %s" % p)
 def rough(request):
-    n, mu, eps = request.param
-    return jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=32), seed=1)
+    n, mu, eps, minimiser = request.param
+    return jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=32, minimiser=minimiser), seed=1)
 
 
 def test_rough_packing_is_in_the_window_and_at_force_balance(rough):
@@ -140,7 +142,7 @@ def test_rattlers_are_removed_iteratively():
 
 @pytest.mark.parametrize("kw", [dict(N=1), dict(phi_start=1.2), dict(dphi=-1e-4),
                                 dict(v_high=1e-17), dict(radius_small=0.0), dict(N=12.5),
-                                dict(stop_below_window=1)])
+                                dict(stop_below_window=1), dict(minimiser="bfgs")])
 def test_invalid_protocol_parameters_rejected(kw):
     with pytest.raises(ValueError, match="must be"):
         JamParams(**kw)
@@ -153,10 +155,11 @@ PLAIN_FIRE = FireParams(dt_start=0.1, h_ref=1e-300)   # no warm dt, no corner bo
                          ids=["frictionless", "n=1e4 mu=1 eps=0.01"])
 def test_speed_ups_keep_the_physics(surface, N):
     """The defaults (full first step, corner-curvature dt bound, unjammed minimisations
-    stopped below the window) against plain FIRE run to tolerance at every step: over 10
-    seeds the means of phi_J, z_J and n_m agree within 3 standard errors."""
+    stopped below the window), and L-BFGS, against plain FIRE run to tolerance at every
+    step: over 10 seeds the means of phi_J, z_J and n_m agree within 3 standard errors."""
     runs, iterations = {}, {}
     for name, params, fire in (("fast", JamParams(N=N), FireParams()),
+                               ("lbfgs", JamParams(N=N, minimiser="lbfgs"), FireParams()),
                                ("plain", JamParams(N=N, stop_below_window=False), PLAIN_FIRE)):
         ps = [jam(surface, params, seed=k, fire=fire) for k in range(10)]
         assert all(p.jammed for p in ps)
@@ -164,27 +167,34 @@ def test_speed_ups_keep_the_physics(surface, N):
         runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
         iterations[name] = sum(p.fire_iterations for p in ps)
     assert iterations["fast"] < iterations["plain"]
-    for q in ("phi_J", "z_J", "n_m"):
-        a, b = runs["fast"][q], runs["plain"][q]
-        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
-        assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, q
+    for variant in ("fast", "lbfgs"):
+        for q in ("phi_J", "z_J", "n_m"):
+            a, b = runs[variant][q], runs["plain"][q]
+            se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+            assert abs(a.mean() - b.mean()) <= 3 * se + 1e-12, (variant, q)
 
 
 DETERMINISM = """
 import hashlib
 import roughjam as rj
 from roughjam.protocol import JamParams, jam
-for surface in (rj.smooth_disks(), rj.Surface(n=10000, mu=1.0, eps=0.1)):
-    p = jam(surface, JamParams(N=32), 3)
-    print(p.fire_iterations, hashlib.sha256(p.config.positions.tobytes()).hexdigest())
+for minimiser in ("fire", "lbfgs"):
+    for surface in (rj.smooth_disks(), rj.Surface(n=10000, mu=1.0, eps=0.1)):
+        p = jam(surface, JamParams(N=32, minimiser=minimiser), 3)
+        print(p.fire_iterations, hashlib.sha256(p.config.positions.tobytes()).hexdigest())
 """
 
 
 def test_a_jam_is_the_same_compiled_afresh_or_loaded_from_the_cache(tmp_path):
     """Bit for bit: compiled code must not depend on what was compiled beside it (a
-    reassociating reduction did, so a seed's packing changed once the cache was warm)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    runs = [subprocess.run([sys.executable, "-c", DETERMINISM], env=env, capture_output=True,
-                           text=True, check=True, timeout=600).stdout for _ in range(2)]
-    assert list(tmp_path.rglob("*.nbi")), "the first run must fill the cache"
-    assert runs[0] == runs[1]
+    reassociating reduction did, so a seed's packing changed once the cache was warm;
+    a fastmath L-BFGS loop compiled first changed FIRE's packings)."""
+    def run(cache, script):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / cache))
+        return subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                              text=True, check=True, timeout=600).stdout.splitlines()
+    runs = [run("a", DETERMINISM) for _ in range(2)]
+    assert list((tmp_path / "a").rglob("*.nbi")), "the first run must fill the cache"
+    assert runs[0] == runs[1] and len(runs[0]) == 4
+    lbfgs_first = DETERMINISM.replace('("fire", "lbfgs")', '("lbfgs", "fire")')
+    assert run("b", lbfgs_first) == runs[0][2:] + runs[0][:2]

@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from roughjam import Surface
+from roughjam import LbfgsParams, Surface
 from roughjam.cli import main
 from roughjam.protocol import JamParams, jam
 from roughjam.storage import load_packing, save_packing, stored_measurements
@@ -26,6 +26,7 @@ def test_save_load_reevaluate_gives_identical_measurements(packing, tmp_path):
     assert np.array_equal(loaded.analysis.rattler, packing.analysis.rattler)
     assert loaded.params == packing.params and loaded.surface == packing.surface
     assert loaded.fire == packing.fire and loaded.seed == 3 and loaded.status == "jammed"
+    assert loaded.lbfgs == packing.lbfgs
 
 
 def test_file_is_self_describing_float64(packing, tmp_path):
@@ -73,7 +74,7 @@ def test_cli_text_summary_shows_roughness_warning(capsys):
     (["--mu", "nan"], "mu must be"), (["--N", "1"], "N must be"), (["--N", "x"], "--N"),
     (["--seed", "-1"], "seed must be"), (["--dphi", "0"], "dphi must be"),
     (["--radius-small", "-0.5"], "radius_small must be"), (["--bogus"], "unrecognized"),
-    (["-o", "/nonexistent/p.h5"], "--output must be")])
+    (["-o", "/nonexistent/p.h5"], "--output must be"), (["--minimiser", "cg"], "minimiser must be")])
 def test_cli_bad_parameters_exit_2_without_file(args, word, tmp_path):
     out = tmp_path / "p.h5"
     extra = [] if "-o" in args else ["-o", str(out)]
@@ -95,11 +96,23 @@ def test_cli_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path):
 def test_files_without_later_fields_load_with_their_old_values(packing, tmp_path):
     path = save_packing(tmp_path / "p.h5", packing)
     with h5py.File(path, "r+") as f:
-        del f.attrs["stop_below_window"]
-    assert load_packing(path).params.stop_below_window is False
+        for name in [k for k in f.attrs if k.startswith("lbfgs_")] + ["stop_below_window",
+                                                                      "minimiser"]:
+            del f.attrs[name]
+    loaded = load_packing(path)
+    assert loaded.params.stop_below_window is False and loaded.params.minimiser == "fire"
+    assert loaded.lbfgs == LbfgsParams()
 
 
 def test_cli_minimise_fully_is_recorded(tmp_path, capsys):
     out = tmp_path / "p.h5"
     assert main(["jam", "--N", "16", "--mu", "0", "--minimise-fully", "-o", str(out)]) == 0
     assert load_packing(out).params.stop_below_window is False
+
+
+def test_cli_minimiser_is_recorded(tmp_path, capsys):
+    out = tmp_path / "p.h5"
+    assert main(["jam", "--N", "16", "--mu", "1", "--eps", "0.1", "--minimiser", "lbfgs",
+                 "--json", "-o", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["minimiser"] == "lbfgs"
+    assert load_packing(out).params.minimiser == "lbfgs"

@@ -125,6 +125,7 @@ BAD = [
     (TINY.replace("samples = {samples}", "samples = 0"), "samples must be"),
     (TINY + "[protocol]\ndphi = -1.0\n", "dphi must be"),
     (TINY + "[protocol]\nnot_a_field = 1\n", "unknown key protocol.not_a_field"),
+    (TINY + '[protocol]\nminimiser = "cg"\n', "minimiser must be"),
     ("samples = 1\n", "grid must be"),
 ]
 

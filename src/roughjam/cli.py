@@ -38,6 +38,8 @@ def _jam_parser(sub):
     p.add_argument("--minimise-fully", action="store_true",
                    help="run every minimisation to FIRE's tolerance, as the paper words it "
                         "(default: an unjammed one stops once V/N < v_low)")
+    p.add_argument("--minimiser", default="fire",
+                   help="fire (the paper's, default) or lbfgs (L-BFGS, finished by FIRE)")
     p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     return p
@@ -97,8 +99,9 @@ def text_summary(s: dict) -> str:
                   f"max residual = {s['max_residual']:.2e}"]
     else:
         lines.append(f"  reason: {s['reason']}")
-    lines.append(f"  {s['steps']} steps, {s['flips']} flips, {s['fire_iterations']} FIRE "
-                 f"iterations, {s['wall_time']:.2f} s")
+    what = "FIRE iterations" if s["minimiser"] == "fire" else "L-BFGS and FIRE force evaluations"
+    lines.append(f"  {s['steps']} steps, {s['flips']} flips, {s['fire_iterations']} {what}, "
+                 f"{s['wall_time']:.2f} s")
     lines += [f"  warning: {w}" for w in s["warnings"]]
     if s.get("file"):
         lines.append(f"  written to {s['file']}")
@@ -117,7 +120,8 @@ def run_jam(args) -> int:
         params = JamParams(N=args.N, radius_small=args.radius_small,
                            radius_large=args.radius_large, dphi=args.dphi,
                            rattler_threshold=args.rattler_threshold,
-                           stop_below_window=not args.minimise_fully)
+                           stop_below_window=not args.minimise_fully,
+                           minimiser=args.minimiser)
         if args.seed < 0:
             raise ValueError(f"seed must be an integer >= 0 (got {args.seed})")
     except ValueError as e:

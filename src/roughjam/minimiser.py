@@ -1,4 +1,4 @@
-"""FIRE energy minimisation over the 3N coordinates (x_i, y_i, u_i).
+"""Energy minimisation over the 3N coordinates (x_i, y_i, u_i): FIRE, or L-BFGS.
 
 FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) with the
 semi-implicit Euler integrator and the half-step back on uphill motion.  The
@@ -7,7 +7,9 @@ length s_i = R_i u_i moves with unit mass under the force tau_i / R_i.  With
 this choice every coordinate has the same units and, for mu ~ 1, comparable
 stiffness, and FIRE's power F.v and the mixing are those of the arc lengths.
 
-Converged means max_i |F_i|^2 + (tau_i / R_i)^2 < tol.
+Converged means max_i |F_i|^2 + (tau_i / R_i)^2 < tol.  ``Workspace.minimise``
+runs FIRE, or with ``method="lbfgs"`` L-BFGS (``lbfgs``) in the same coordinates,
+handing over to FIRE when L-BFGS stalls or spends its evaluations.
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ import numba as nb
 import numpy as np
 
 from . import kernels
+from .lbfgs import LbfgsParams, lbfgs_loop
 from .model import Configuration, Surface, check_box
 from .neighbours import PairList, build_pairs, displacement_limit, max_displacement2
 
@@ -81,7 +84,7 @@ class FireResult:
     converged    -- True iff max residual < tol
     status       -- CONVERGED, MAX_ITER, NOT_FINITE or BELOW_FLOOR (stopped early at
                     V + K < floor: not a minimum); ``message`` says which
-    iterations   -- FIRE steps taken
+    iterations   -- FIRE steps taken, plus the force evaluations of L-BFGS before them
     energy       -- final V_N
     max_residual -- final max_i |F_i|^2 + (tau_i / R_i)^2
     """
@@ -258,9 +261,14 @@ class Workspace:
     neighbours are close in memory; ``config`` gives them back in input order.
     """
 
-    def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams()):
+    METHODS = ("fire", "lbfgs")
+
+    def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams(),
+                 lbfgs: LbfgsParams = LbfgsParams()):
         self.surface = surface
         self.fire = fire
+        self.lbfgs = lbfgs
+        self._lbfgs_work = None
         self.order = cell_order(config.positions, config.box_length, 2 * config.radii.max())
         self.radii = config.radii[self.order]
         self.pos = config.positions[self.order]
@@ -340,8 +348,13 @@ class Workspace:
                          1.0 / fire.inertia, 0.0])
 
     def minimise(self, surface: Surface | None = None, floor: float = 0.0,
-                 confirm: bool | None = None) -> FireResult:
+                 confirm: bool | None = None, method: str = "fire") -> FireResult:
         """Minimise V from the current state with FIRE (velocities start at rest).
+
+        With ``method="lbfgs"``, L-BFGS (``lbfgs.lbfgs_loop``) runs first; it stops
+        below the floor (every step of it lowers V), or hands over to FIRE once it has
+        converged (for the confirmation below), stalled or spent
+        ``LbfgsParams.max_iter`` force evaluations.
 
         With ``floor`` > 0, FIRE stops (status BELOW_FLOOR, not converged) as soon
         as V + K < floor, K the kinetic energy: FIRE's mixing keeps |v| and its
@@ -360,6 +373,13 @@ class Workspace:
         if rough and not self.plist.angles:
             self.plist.angles = True
             self.plist.build(self.pos, self.radii, self.L)
+        done = 0
+        if method == "lbfgs":
+            status, done, V, res = self._lbfgs(params, rough, floor)
+            if status in (BELOW_FLOOR, NOT_FINITE):
+                return FireResult(False, status, MESSAGES[status], done, V, res)
+        elif method != "fire":
+            raise ValueError(f"method must be one of {self.METHODS} (got {method!r})")
         c[10] = floor
         st = np.array([min(self.fire.dt_start, c[2]), self.fire.alpha_start, 0.0, 0.0,
                        self.plist.count, 0.0, 0.0, self.plist.scale])
@@ -376,8 +396,32 @@ class Workspace:
                 continue
             break
         self.plist.count, self.plist.scale = int(st[4]), float(st[7])
-        return FireResult(status == CONVERGED, status, MESSAGES[status], int(st[3]),
+        return FireResult(status == CONVERGED, status, MESSAGES[status], done + int(st[3]),
                           float(st[5]), float(st[6]))
+
+    def _lbfgs(self, params, rough: bool, floor: float):
+        """L-BFGS from the current state: (status, force evaluations, V, max residual)."""
+        N, m = len(self.radii), self.lbfgs.memory
+        if self._lbfgs_work is None:
+            self._lbfgs_work = (np.zeros((m, N, 3)), np.zeros((m, N, 3)), np.zeros(m), np.zeros(m),
+                                np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3)))
+            lb = self.lbfgs
+            self._lbfgs_c = np.array([self.fire.tol, lb.max_iter, 0.0, lb.gamma0,
+                                      lb.max_step * float(self.radii.min()), lb.c1])
+        self._lbfgs_c[2] = floor
+        st = np.array([0.0, self.plist.count, 0.0, 0.0, self.plist.scale])
+        while True:
+            status = lbfgs_loop(self.pos, self.u if rough else None, self.arc if rough else None,
+                                self.radii, self.inv_rad, self.L, params, self.reach, self.skin,
+                                self.plist.pairs, self.plist.table, self.plist.ref,
+                                self.plist.rank, self.plist.angles, self.force,
+                                *self._lbfgs_work, st, self._lbfgs_c)
+            if status != LIST_FULL:
+                break
+            self.plist.build(self.pos, self.radii, self.L)
+            st[1], st[4] = self.plist.count, 1.0
+        self.plist.count, self.plist.scale = int(st[1]), float(st[4])
+        return status, int(st[0]), float(st[2]), float(st[3])
 
 
     def _stale(self, st) -> bool:
@@ -385,8 +429,10 @@ class Workspace:
         return st[7] != 1.0 or not np.array_equal(self.pos, self.plist.ref)
 
 
-def minimise(config: Configuration, surface: Surface, fire: FireParams = FireParams()):
-    """Minimise V_N of ``config`` with FIRE; returns (FireResult, final Configuration)."""
-    ws = Workspace(config, surface, fire)
-    result = ws.minimise()
+def minimise(config: Configuration, surface: Surface, fire: FireParams = FireParams(),
+             method: str = "fire", lbfgs: LbfgsParams = LbfgsParams()):
+    """Minimise V_N of ``config`` with FIRE (or L-BFGS, then FIRE: ``Workspace.minimise``);
+    returns (FireResult, final Configuration)."""
+    ws = Workspace(config, surface, fire, lbfgs)
+    result = ws.minimise(method=method)
     return result, ws.config

@@ -17,11 +17,13 @@ from typing import Callable
 import numpy as np
 
 from .analysis import Analysis, analyse
+from .lbfgs import LbfgsParams
 from .minimiser import BELOW_FLOOR, FireParams, Workspace
 from .model import Configuration, Surface
 from .profiles import smooth_disks
 
 ROUGHNESS_LIMIT = 0.1
+MINIMISERS = Workspace.METHODS
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,9 @@ class JamParams:
                          since FIRE never raises V + K.  The next step starts from that
                          state.  False runs every minimisation to FIRE's tolerance, as the
                          paper words it; the jammed packing is fully minimised either way
+    minimiser         -- "fire" (the paper's) or "lbfgs": L-BFGS, handing over to FIRE
+                         when it stalls (``minimiser.Workspace.minimise``); the same
+                         tolerance and the same verdicts, other trajectories
     """
 
     N: int = 128
@@ -56,6 +61,7 @@ class JamParams:
     max_steps: int = 100_000
     rattler_threshold: int = 2
     stop_below_window: bool = True
+    minimiser: str = "fire"
 
     def __post_init__(self):
         def bad(name, allowed):
@@ -66,6 +72,10 @@ class JamParams:
             if f.type in ("bool", bool):
                 if not isinstance(v, bool):
                     bad(f.name, "true or false")
+                continue
+            if f.type in ("str", str):
+                if v not in MINIMISERS:
+                    bad(f.name, " or ".join(repr(m) for m in MINIMISERS))
                 continue
             want_int = f.type in ("int", int)
             if isinstance(v, bool) or not isinstance(v, int if want_int else (int, float)):
@@ -112,6 +122,7 @@ class Packing:
     reason: str = ""
     analysis: Analysis | None = None
     fire: FireParams = FireParams()
+    lbfgs: LbfgsParams = LbfgsParams()
     fire_iterations: int = 0
     steps: int = 0
     flips: int = 0
@@ -126,6 +137,7 @@ class Packing:
         """Flat JSON-ready record of parameters, status and measurements."""
         out = dict(status=self.status, reason=self.reason, seed=self.seed, N=self.params.N,
                    n=self.surface.n, mu=self.surface.mu, eps=self.surface.eps,
+                   minimiser=self.params.minimiser,
                    max_f=self.surface.max_f, fire_iterations=self.fire_iterations,
                    steps=self.steps, flips=self.flips, wall_time=self.wall_time,
                    warnings=list(self.warnings))
@@ -153,11 +165,16 @@ Progress = Callable[[dict], None]
 
 
 def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
-        fire: FireParams = FireParams(), progress: Progress | None = None) -> Packing:
-    """Run the protocol once; deterministic for a given seed."""
+        fire: FireParams = FireParams(), progress: Progress | None = None,
+        lbfgs: LbfgsParams = LbfgsParams()) -> Packing:
+    """Run the protocol once; deterministic for a given seed.
+
+    Every minimisation uses ``params.minimiser``; ``lbfgs`` is used only by "lbfgs".
+    """
     t0 = time.perf_counter()
-    ws = Workspace(random_start(params, seed), surface, fire)
-    res = ws.minimise(smooth_disks())
+    ws = Workspace(random_start(params, seed), surface, fire, lbfgs)
+    method = params.minimiser
+    res = ws.minimise(smooth_disks(), method=method)
     iterations, steps, flips = res.iterations, 0, 0
     rad2 = float(np.sum(ws.radii**2))
     phi, dphi = ws.phi, params.dphi
@@ -165,7 +182,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
 
     def end(status, reason=""):
         analysis = analyse(ws.config, surface, params.rattler_threshold) if status == "jammed" else None
-        return Packing(ws.config, surface, params, seed, status, reason, analysis, fire,
+        return Packing(ws.config, surface, params, seed, status, reason, analysis, fire, lbfgs,
                        iterations, steps, flips, time.perf_counter() - t0,
                        roughness_warnings(surface))
 
@@ -180,10 +197,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
             return end("failed", f"box_length {L:.4g} at phi={phi:.4f} is below "
                                  f"{ws.min_box_length:.4g}, too small for N={params.N}")
         ws.set_box(L)
-        res = ws.minimise(floor=floor)
+        res = ws.minimise(floor=floor, method=method)
         step_iterations = res.iterations
         if res.converged and params.v_low < res.energy / params.N < params.v_high:
-            res = ws.minimise(confirm=True)      # on a fresh list, as evaluate() sees it
+            res = ws.minimise(confirm=True, method=method)   # on a fresh list, as evaluate() sees it
             step_iterations += res.iterations
         iterations += step_iterations
         steps += 1

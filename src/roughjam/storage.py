@@ -5,8 +5,8 @@ Layout (float64 throughout):
   /contacts/{i, j, h, omega, f_n, f_t, mobilised}
   root attributes: box_length, n, mu, eps, max_f, seed, N, status, reason,
   warnings, roughjam_version, fire_iterations, steps, flips, wall_time, every
-  JamParams field (N, dphi, ...), every FireParams field as fire_<name>, and
-  every measurement (phi_J, z_J, n_m, n_rattlers, ...) of a jammed packing.
+  JamParams field (N, dphi, minimiser, ...), every FireParams field as fire_<name>,
+  every LbfgsParams field as lbfgs_<name>, and every measurement (phi_J, z_J, n_m, n_rattlers, ...) of a jammed packing.
 
 The file is written under a temporary name in the target folder and renamed
 into place, so a killed run never leaves a file that loads as a result.
@@ -23,6 +23,7 @@ import numpy as np
 
 from . import __version__
 from .analysis import Measurements, analyse
+from .lbfgs import LbfgsParams
 from .minimiser import FireParams
 from .model import Configuration, Surface
 from .protocol import JamParams, Packing
@@ -42,6 +43,7 @@ def _write(f: h5py.File, p: Packing) -> None:
                   wall_time=p.wall_time))
     a.update(p.params.to_dict())
     a.update({f"fire_{k.name}": getattr(p.fire, k.name) for k in fields(FireParams)})
+    a.update({f"lbfgs_{k.name}": getattr(p.lbfgs, k.name) for k in fields(LbfgsParams)})
     if p.analysis is None:
         return
     f.create_dataset("rattler", data=p.analysis.rattler)
@@ -72,15 +74,16 @@ def save_packing(path: str | os.PathLike, packing: Packing) -> Path:
     return path
 
 
-# Fields added after the first file format, with the value files without them were made with.
-LEGACY = {"stop_below_window": False}
+# Fields added after the first file format, with the value files without them were made with
+# (files from before L-BFGS have no lbfgs_* attributes: its defaults, unused by "fire").
+LEGACY = {"stop_below_window": False, "minimiser": "fire"}
 
 
 def _attrs(a, cls, prefix=""):
     out = {}
     for k in fields(cls):
-        if prefix + k.name not in a and k.name in LEGACY:
-            out[k.name] = LEGACY[k.name]
+        if prefix + k.name not in a and (k.name in LEGACY or cls is LbfgsParams):
+            out[k.name] = LEGACY.get(k.name, k.default)
             continue
         v = a[prefix + k.name]
         out[k.name] = v.item() if isinstance(v, np.generic) else v
@@ -96,13 +99,15 @@ def load_packing(path: str | os.PathLike) -> Packing:
         surface = Surface(n=int(a["n"]), mu=float(a["mu"]), eps=float(a["eps"]))
         params = _attrs(a, JamParams)
         fire = _attrs(a, FireParams, "fire_")
+        lbfgs = _attrs(a, LbfgsParams, "lbfgs_")
         status, seed = str(a["status"]), int(a["seed"])
         extra = dict(reason=str(a["reason"]), fire_iterations=int(a["fire_iterations"]),
                      steps=int(a["steps"]), flips=int(a["flips"]),
                      wall_time=float(a["wall_time"]),
                      warnings=tuple(w for w in str(a["warnings"]).split("\n") if w))
     analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
-    return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire, **extra)
+    return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire,
+                   lbfgs=lbfgs, **extra)
 
 
 def stored_params(path: str | os.PathLike) -> JamParams:

@@ -1,0 +1,253 @@
+"""L-BFGS minimisation over the coordinates (x_i, y_i, s_i = R_i u_i), compiled.
+
+Limited-memory BFGS (Nocedal, Math. Comp. 35, 773 (1980); Nocedal & Wright,
+*Numerical Optimization*, Algs. 7.4-7.5) with the generalised forces
+F = -dV/dq, q = (x_i, y_i, s_i), the same coordinates and residual as FIRE.
+One iteration:
+
+- direction d = H F by the two-loop recursion over the last m pairs
+  s_k = q_{k+1} - q_k, y_k = F_k - F_{k+1}, with H_0 = gamma I, gamma = s.y / y.y
+  of the newest pair (``gamma0`` before there is one);
+- trial step q + t d with t = min(1, max_step / max_i |d_i|), max_step bounding
+  the move of any particle (|(d_x, d_y)|) and of any arc length;
+- backtracking until the Armijo condition V(q + t d) <= V(q) - c1 t F.d holds,
+  each new t the minimiser of the parabola through V(q), its slope -F.d and
+  V(q + t d), kept in [t/10, t/2].
+
+A pair with s.y <= 0 is not stored (H stays positive definite); a direction
+that is not downhill is replaced by gamma0 F.  Every accepted step lowers V, so
+once V < floor the minimum that the descent reaches lies below the floor too
+(BELOW_FLOOR).  The loop also stops at max_i |F_i|^2 + (tau_i/R_i)^2 < tol
+(CONVERGED), after max_iter force evaluations (MAX_ITER), or when even the
+steepest direction gives no decrease (STALLED); ``minimiser.Workspace`` hands
+the last two over to FIRE.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numba as nb
+
+from . import kernels
+from .neighbours import build_pairs, displacement_limit, max_displacement2
+
+CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR, STALLED = 0, 1, 2, 3, 4, 5
+
+
+@dataclass(frozen=True)
+class LbfgsParams:
+    """Parameters of L-BFGS (the convergence threshold is ``FireParams.tol``).
+
+    memory   -- number m of stored pairs (s_k, y_k)
+    max_iter -- force evaluations before the minimisation is handed over to FIRE
+    max_step -- largest move of a particle or an arc length in one step, as a
+                fraction of the smallest radius
+    gamma0   -- H_0 = gamma0 I for the first step (a steepest-descent step)
+    c1       -- Armijo constant of the backtracking line search
+    """
+
+    memory: int = 10
+    max_iter: int = 3000
+    max_step: float = 0.02
+    gamma0: float = 0.1
+    c1: float = 1e-4
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            want_int = f.type in ("int", int)
+            if isinstance(v, bool) or not isinstance(v, int if want_int else (int, float)):
+                raise ValueError(f"{f.name} must be {'an integer' if want_int else 'a number'} "
+                                 f"(got {v!r})")
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{f.name} must be finite and > 0 (got {v!r})")
+        if self.c1 >= 1:
+            raise ValueError(f"c1 must be < 1 (got {self.c1!r})")
+
+
+@nb.njit(cache=True, inline="always")
+def dot(a, b):
+    """a . b of two flat arrays, summed in four interleaved partial sums (a fixed order,
+    so the same bits everywhere, without the dependency chain of one running sum)."""
+    s0 = s1 = s2 = s3 = 0.0
+    n4 = a.size - a.size % 4
+    for k in range(0, n4, 4):
+        s0 += a[k] * b[k]
+        s1 += a[k + 1] * b[k + 1]
+        s2 += a[k + 2] * b[k + 2]
+        s3 += a[k + 3] * b[k + 3]
+    for k in range(n4, a.size):
+        s0 += a[k] * b[k]
+    return (s0 + s1) + (s2 + s3)
+
+
+@nb.njit(cache=True, inline="always")
+def axpy(a, x, y):
+    """y += a x on flat arrays."""
+    for k in range(y.size):
+        y[k] += a * x[k]
+
+
+@nb.njit(cache=True, inline="always")
+def residual(force, ncoord):
+    """max_i of |F_i|^2 over the first ``ncoord`` components."""
+    res = 0.0
+    for i in range(force.shape[0]):
+        r = 0.0
+        for a in range(ncoord):
+            r += force[i, a] * force[i, a]
+        res = max(res, r)
+    return res
+
+
+@nb.njit(cache=True, inline="always")
+def _direction(force, d, S, Y, rho, alph, stored, newest, gamma):
+    """d = H F by the two-loop recursion (flat views of the N x 3 arrays)."""
+    m = S.shape[0]
+    n = d.size
+    df = d.reshape(n)
+    df[:] = force.reshape(n)
+    k = newest
+    for _ in range(stored):
+        alph[k] = rho[k] * dot(S[k].reshape(n), df)
+        axpy(-alph[k], Y[k].reshape(n), df)
+        k = (k - 1) % m
+    for q in range(n):
+        df[q] *= gamma
+    k = (newest - stored + 1) % m
+    for _ in range(stored):
+        beta = rho[k] * dot(Y[k].reshape(n), df)
+        axpy(alph[k] - beta, S[k].reshape(n), df)
+        k = (k + 1) % m
+
+
+@nb.njit(cache=True, inline="always")
+def _move(pos, u, arc, inv_rad, x_old, d, t, ref, scale):
+    """q = q_old + t d; returns max_i |x_i - scale x_i^ref|^2 for the list check."""
+    moved2 = 0.0
+    for i in range(pos.shape[0]):
+        pos[i, 0] = x_old[i, 0] + t * d[i, 0]
+        pos[i, 1] = x_old[i, 1] + t * d[i, 1]
+        if u is not None:
+            arc[i] = x_old[i, 2] + t * d[i, 2]
+            u[i] = arc[i] * inv_rad[i]
+        moved2 = max(moved2, (pos[i, 0] - scale * ref[i, 0]) ** 2
+                     + (pos[i, 1] - scale * ref[i, 1]) ** 2)
+    return moved2
+
+
+@nb.njit(cache=True)
+def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
+               angles, force, S, Y, rho, alph, d, x_old, f_old, st, c):
+    """Run L-BFGS (module docstring) until a stop; returns the status code.
+
+    ``S``, ``Y`` (m x N x 3), ``rho``, ``alph`` (m), ``d``, ``x_old``, ``f_old``
+    (N x 3) are work arrays.  ``st = [evaluations, npairs, energy, max_residual,
+    scale]`` is read and written; the history starts empty.  ``c = [tol, max_iter,
+    floor, gamma0, max_step, c1]``, max_step in units of length.  The pair list is
+    kept and rebuilt as in ``minimiser.fire_loop``; ``u`` and ``arc`` None
+    (frictionless disks) restrict the loop to the translations.
+
+    No fastmath here: compiling a fastmath caller first changed the cached code of the
+    force kernels it calls, and with it FIRE's trajectories.
+    """
+    tol, max_iter, floor, gamma0, max_step, c1 = c[0], c[1], c[2], c[3], c[4], c[5]
+    it, npairs, scale = st[0], int(st[1]), st[4]
+    N = pos.shape[0]
+    nc = 2 if u is None else 3
+    if u is None:
+        S[:, :, 2] = 0.0
+        Y[:, :, 2] = 0.0
+    else:
+        for i in range(N):
+            arc[i] = rad[i] * u[i]
+    limit = displacement_limit(rad, reach, skin, scale)
+    if limit <= 0.0 or max_displacement2(pos, ref, scale) > limit * limit:
+        npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+        scale, limit = 1.0, 0.5 * skin
+        if npairs > pairs.shape[0]:
+            st[1] = npairs
+            return LIST_FULL
+    limit2 = limit * limit
+    V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
+    res = residual(force, nc)
+    stored, newest, gamma = 0, -1, gamma0
+    status = CONVERGED
+    while True:
+        if not (math.isfinite(V) and math.isfinite(res)):
+            status = NOT_FINITE
+            break
+        if res < tol:
+            break
+        if V < floor:
+            status = BELOW_FLOOR
+            break
+        if it >= max_iter:
+            status = MAX_ITER
+            break
+        _direction(force, d, S, Y, rho, alph, stored, newest, gamma)
+        Fd = dot(force.reshape(N * 3), d.reshape(N * 3))
+        if not Fd > 0.0:
+            stored, gamma = 0, gamma0
+            _direction(force, d, S, Y, rho, alph, 0, newest, gamma0)
+            Fd = dot(force.reshape(N * 3), d.reshape(N * 3))
+        dm = 0.0
+        for i in range(N):
+            x_old[i, 0], x_old[i, 1] = pos[i, 0], pos[i, 1]
+            x_old[i, 2] = arc[i] if u is not None else 0.0
+            f_old[i, 0], f_old[i, 1], f_old[i, 2] = force[i, 0], force[i, 1], force[i, 2]
+            dm = max(dm, d[i, 0] ** 2 + d[i, 1] ** 2)
+            if u is not None:
+                dm = max(dm, d[i, 2] ** 2)
+        dmax = math.sqrt(dm)
+        t = min(1.0, max_step / dmax) if dmax > 0.0 else 1.0
+        V_old = V
+        while True:
+            if _move(pos, u, arc, inv_rad, x_old, d, t, ref, scale) > limit2:
+                npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+                if npairs > pairs.shape[0]:
+                    status = LIST_FULL
+                    break
+                for i in range(N):      # the build wrapped pos: shift x_old alike
+                    x_old[i, 0] = pos[i, 0] - t * d[i, 0]
+                    x_old[i, 1] = pos[i, 1] - t * d[i, 1]
+                scale, limit2 = 1.0, 0.25 * skin * skin
+            V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
+            it += 1
+            if V <= V_old - c1 * t * Fd or t * dmax < 1e-14 or it >= max_iter:
+                break
+            if math.isfinite(V):
+                t = min(max(0.5 * Fd * t * t / (V - V_old + Fd * t), 0.1 * t), 0.5 * t)
+            else:
+                t *= 0.1
+        if status == LIST_FULL:
+            break
+        if not V <= V_old - c1 * t * Fd:
+            _move(pos, u, arc, inv_rad, x_old, d, 0.0, ref, scale)
+            V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
+            res = residual(force, nc)
+            if it >= max_iter:
+                continue
+            if stored == 0:
+                status = STALLED
+                break
+            stored, gamma = 0, gamma0
+            continue
+        res = residual(force, nc)
+        newest = (newest + 1) % S.shape[0]
+        s_k, y_k = S[newest], Y[newest]
+        for i in range(N):
+            for a in range(nc):
+                s_k[i, a] = t * d[i, a]
+                y_k[i, a] = f_old[i, a] - force[i, a]
+        sy = dot(s_k.reshape(N * 3), y_k.reshape(N * 3))
+        yy = dot(y_k.reshape(N * 3), y_k.reshape(N * 3))
+        if sy > 0.0 and yy > 0.0:
+            rho[newest] = 1.0 / sy
+            gamma = sy / yy
+            stored = min(stored + 1, S.shape[0])
+        else:
+            newest = (newest - 1) % S.shape[0]
+    st[0], st[1], st[2], st[3], st[4] = it, npairs, V, res, scale
+    return status
