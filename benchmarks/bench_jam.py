@@ -1,8 +1,9 @@
 """Wall time and FIRE iterations of one N = 128 jam (median over seeds; prints a table).
 
 Also splits the iterations between the compression up to the first over-jammed state and
-the bisection after it.
-Usage: python benchmarks/bench_jam.py [--seeds 5] [--cases smooth,eps0.1,eps0.01]
+the bisection after it.  A case name with "+lbfgs" (e.g. "eps0.01+lbfgs") runs the jam
+with ``JamParams(minimiser="lbfgs")``; its iterations are force evaluations.
+Usage: python benchmarks/bench_jam.py [--seeds 5] [--cases smooth,eps0.1,eps0.01,eps0.01+lbfgs]
 """
 import argparse
 import statistics
@@ -16,9 +17,16 @@ CASES = {"smooth": rj.smooth_disks(),
          "eps0.01": rj.Surface(n=10000, mu=1.0, eps=0.01)}
 
 
-def one(surface, N, seed):
+def case(name):
+    """(surface, JamParams keywords) of a case name such as "eps0.01" or "eps0.01+lbfgs"."""
+    surface, _, minimiser = name.partition("+")
+    return CASES[surface], dict(minimiser=minimiser or "fire")
+
+
+def one(name, N, seed):
+    surface, kw = case(name)
     steps = []
-    p = jam(surface, JamParams(N=N), seed, progress=steps.append)
+    p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append)
     first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
     compress = sum(s["iterations"] for s in steps[:first + 1])
     m = p.analysis.measurements if p.analysis else None
@@ -29,9 +37,10 @@ def one(surface, N, seed):
 
 
 def measure(cases, seeds, N=128):
-    jam(CASES["smooth"], JamParams(N=16), 0)                      # compile outside the timings
-    jam(CASES["eps0.1"], JamParams(N=16), 0)
-    return {name: [one(CASES[name], N, s) for s in range(seeds)] for name in cases}
+    for minimiser in ("fire", "lbfgs"):                       # compile outside the timings
+        for surface in ("smooth", "eps0.1"):
+            jam(CASES[surface], JamParams(N=16, minimiser=minimiser), 0)
+    return {name: [one(name, N, s) for s in range(seeds)] for name in cases}
 
 
 def summary(rows) -> dict:
@@ -41,7 +50,7 @@ def summary(rows) -> dict:
 
 
 def table(results) -> str:
-    lines = ["| case | seed | status | wall (s) | FIRE iterations | of which bisection | "
+    lines = ["| case | seed | status | wall (s) | iterations | of which bisection | "
              "us per iteration | phi_J | z_J | n_m |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name, rows in results.items():
         for r in rows:
@@ -60,12 +69,13 @@ BANDS = (0.1, 0.5, 0.6, 0.7, 0.75, 0.8, 0.82, 0.84, 1.0)
 
 def profile(name, seed=0, N=128) -> str:
     """Table: FIRE iterations per band of phi during the compression, then the bisection."""
+    surface, kw = case(name)
     steps = []
-    p = jam(CASES[name], JamParams(N=N), seed, progress=steps.append)
+    p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append)
     first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
-    lines = [f"{name}, seed {seed}: {p.fire_iterations} FIRE iterations, {p.steps} steps, "
+    lines = [f"{name}, seed {seed}: {p.fire_iterations} iterations, {p.steps} steps, "
              f"{p.wall_time:.2f} s, phi_J = {steps[-1]['phi']:.5f}", "",
-             "| stage | steps | FIRE iterations | share | per step |", "|---|---|---|---|---|"]
+             "| stage | steps | iterations | share | per step |", "|---|---|---|---|---|"]
     total = max(p.fire_iterations, 1)
 
     def row(label, chunk):
@@ -85,6 +95,6 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--N", type=int, default=128)
-    ap.add_argument("--cases", default="smooth,eps0.1,eps0.01")
+    ap.add_argument("--cases", default="smooth,eps0.1,eps0.01,eps0.01+lbfgs")
     a = ap.parse_args()
     print(table(measure(a.cases.split(","), a.seeds, a.N)))

@@ -1,7 +1,8 @@
 """The speed-ups against plain FIRE at N = 128: distributions of phi_J, z_J and n_m (prints a table).
 
 "fast" is roughjam's default (FIRE from the full time step, unjammed minimisations stopped once
-(V + K)/N < v_low); "plain" starts every minimisation at dt = 0.1 and runs it to the tolerance.
+(V + K)/N < v_low); "lbfgs" is the same with ``minimiser="lbfgs"``; "plain" starts every
+minimisation at dt = 0.1 and runs it to the tolerance.
 Both keep the corner-curvature bound on dt: without it FIRE needs several million iterations
 for one n = 10^4, eps = 0.01 jam and hits its cap (the test suite compares that bound with
 plain FIRE at N = 16).  The same seeds for both.
@@ -17,6 +18,7 @@ from roughjam.protocol import JamParams, jam
 from bench_jam import CASES
 
 VARIANTS = {"fast": (dict(), FireParams()),
+            "lbfgs": (dict(minimiser="lbfgs"), FireParams()),
             "plain": (dict(stop_below_window=False), FireParams(dt_start=0.1))}
 QUANTITIES = ("phi_J", "z_J", "n_m")
 
@@ -37,7 +39,7 @@ def mean_se(xs):
 
 
 def table(results) -> str:
-    lines = ["| case | variant | jammed | wall (s, total) | FIRE iterations (total) | "
+    lines = ["| case | variant | jammed | wall (s, total) | iterations (total) | "
              + " | ".join(QUANTITIES) + " |", "|---" * (5 + len(QUANTITIES)) + "|"]
     for name, variants in results.items():
         diffs = []
@@ -49,11 +51,12 @@ def table(results) -> str:
                          f"{sum(r['fire_iterations'] for r in rows)} | "
                          + " | ".join(f"{m:.4f} +- {se:.4f}" for m, se in stats) + " |")
             diffs.append(stats)
-        (a, b) = diffs
-        lines.append(f"| {name} | difference / combined standard error | | | | "
-                     + " | ".join(f"{(x[0] - y[0]) / math.hypot(x[1], y[1]):+.2f}"
-                                  if math.hypot(x[1], y[1]) > 0 else "0" for x, y in zip(a, b))
-                     + " |")
+        *others, b = diffs
+        for variant, a in zip(variants, others):
+            lines.append(f"| {name} | {variant} - plain, in combined standard errors | | | | "
+                         + " | ".join(f"{(x[0] - y[0]) / math.hypot(x[1], y[1]):+.2f}"
+                                      if math.hypot(x[1], y[1]) > 0 else "0"
+                                      for x, y in zip(a, b)) + " |")
     return "\n".join(lines)
 
 

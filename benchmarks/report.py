@@ -39,8 +39,9 @@ def main():
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     engine = bench_engine.measure(sizes)
-    jams = bench_jam.measure(["smooth", "eps0.25", "eps0.1", "eps0.01"], a.seeds)
-    profiles = "\n\n".join(bench_jam.profile(c) for c in ("smooth", "eps0.01"))
+    jams = bench_jam.measure(["smooth", "eps0.25", "eps0.1", "eps0.01", "smooth+lbfgs",
+                              "eps0.25+lbfgs", "eps0.1+lbfgs", "eps0.01+lbfgs"], a.seeds)
+    profiles = "\n\n".join(bench_jam.profile(c) for c in ("smooth", "eps0.01", "eps0.01+lbfgs"))
     physics = check_physics.table(check_physics.measure(["smooth", "eps0.01"], a.physics_seeds))
     text = f"""# Performance
 
@@ -51,8 +52,10 @@ The machine is shared: timings are the best of repeated runs (engine) or single 
 
 ## One jam, N = 128 (n = 10^4, mu = 1 for the rough cases)
 
-"smooth" is mu = 0; "of which bisection" counts the FIRE iterations after the first
-over-jammed state (the rest is the compression from phi = 0.1).
+"smooth" is mu = 0; "+lbfgs" runs the jam with `JamParams(minimiser="lbfgs")`, whose
+iterations are force evaluations (L-BFGS's, and FIRE's where L-BFGS hands over); "of which
+bisection" counts the iterations after the first over-jammed state (the rest is the
+compression from phi = 0.1).
 
 {bench_jam.table(jams)}
 

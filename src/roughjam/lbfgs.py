@@ -47,7 +47,7 @@ class LbfgsParams:
     c1       -- Armijo constant of the backtracking line search
     """
 
-    memory: int = 10
+    memory: int = 5
     max_iter: int = 3000
     max_step: float = 0.02
     gamma0: float = 0.1
@@ -109,14 +109,14 @@ def _direction(force, d, S, Y, rho, alph, stored, newest, gamma):
     df = d.reshape(n)
     df[:] = force.reshape(n)
     k = newest
-    for _ in range(stored):
+    for _ in range(stored):             # newest to oldest: alpha_k = rho_k s_k . d, d -= alpha_k y_k
         alph[k] = rho[k] * dot(S[k].reshape(n), df)
         axpy(-alph[k], Y[k].reshape(n), df)
         k = (k - 1) % m
     for q in range(n):
         df[q] *= gamma
     k = (newest - stored + 1) % m
-    for _ in range(stored):
+    for _ in range(stored):             # oldest to newest: d += (alpha_k - rho_k y_k . d) s_k
         beta = rho[k] * dot(Y[k].reshape(n), df)
         axpy(alph[k] - beta, S[k].reshape(n), df)
         k = (k + 1) % m
