@@ -17,8 +17,9 @@ stops once V/N < 1e-16), for information: that is not the same algorithm as the 
 minimisation is one jitted call: ``minimize.fire_descent`` with its default constants, float64
 (jax_enable_x64), stepped inside ``lax.while_loop`` that tests the criterion on every
 iteration, so the iteration count is exact and no Python runs between FIRE steps.  Runs
-alternate roughjam / jax-md per seed; compilation is excluded from both timings (warm-ups
-first).
+alternate roughjam / jax-md per seed, ``--repeats`` times (3 by default), and the shortest
+wall time of each side counts (this machine is shared: one jam's time moves by up to 70 %
+between runs); compilation is excluded from both timings (warm-ups first).
 
 Choices on the jax-md side, made to keep it fast and fair.  The pair energy is written out
 (jax-md's ``energy.soft_sphere`` is eps/alpha (1 - r/sigma)^alpha, another scale, and its
@@ -263,6 +264,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="run seeds 0 .. K-1 (default 5)")
     ap.add_argument("--N", type=int, default=128)
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs of each jam on each side; the shortest wall time counts (default 3)")
     a = ap.parse_args()
     params = JamParams(N=a.N)
     try:
@@ -290,7 +293,7 @@ def main():
           f"({t_jm:.1f} s, jit compilation)")
     print(f"jax-md: fire_descent defaults, float64, lax.while_loop per minimisation, OrderedSparse "
           f"neighbour list (capacity {jm.capacity}, range {jm.list_cutoff} + skin {jm.skin}, no cell list, "
-          f"kept across box changes)")
+          f"kept across box changes); each jam run {a.repeats} times on each side, the shortest time counts")
     print()
     hdr = (f"{'seed':>4} {'rj s':>8} {'jaxmd s':>9} {'ratio':>7} {'rj FIRE its':>12} "
            f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}"
@@ -299,14 +302,15 @@ def main():
     rows = []
     literal = JamParams(N=a.N, stop_below_window=False)
     for seed in range(a.seeds):
-        p = jam(rj.smooth_disks(), literal, seed)
+        runs = [(jam(rj.smooth_disks(), literal, seed), jam(rj.smooth_disks(), params, seed),
+                 jm.jam(seed)) for _ in range(a.repeats)]
+        p, d, q = runs[-1]
         r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
-        d = jam(rj.smooth_disks(), params, seed)
         d_phi = d.analysis.measurements.phi_J if d.jammed else float("nan")
-        q = jm.jam(seed)
-        row = dict(seed=seed, rj_t=p.wall_time, jm_t=q["wall_time"], rj_it=p.fire_iterations,
+        row = dict(seed=seed, rj_t=min(r[0].wall_time for r in runs),
+                   jm_t=min(r[2]["wall_time"] for r in runs), rj_it=p.fire_iterations,
                    jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"],
-                   d_t=d.wall_time, d_it=d.fire_iterations, d_phi=d_phi)
+                   d_t=min(r[1].wall_time for r in runs), d_it=d.fire_iterations, d_phi=d_phi)
         rows.append(row)
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
