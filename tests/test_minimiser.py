@@ -52,21 +52,22 @@ def test_invalid_fire_params_rejected(kw):
         FireParams(**kw)
 
 
+@pytest.mark.parametrize("method", ["fire", "lbfgs"])
 @pytest.mark.parametrize("surface", [smooth_disks(), Surface(n=10000, mu=1.0, eps=0.01)])
-def test_fire_stops_below_the_floor_and_the_minimum_lies_lower(surface):
+def test_minimisation_stops_below_the_floor_and_the_minimum_lies_lower(surface, method):
     c = random_configuration(N=32, phi=0.6, seed=2)
     if not surface.smooth:
         c = minimise(c, smooth_disks(), FireParams(max_iter=20))[1]
     ws = Workspace(c, surface)
     V0 = evaluate(c, surface).energy
     floor = 1e-6 * V0
-    stopped = ws.minimise(floor=floor)
+    stopped = ws.minimise(floor=floor, method=method)
     assert stopped.status == BELOW_FLOOR and not stopped.converged
     assert 0 < stopped.iterations and stopped.energy < floor
     assert evaluate(ws.config, surface).energy == pytest.approx(stopped.energy, rel=1e-9)
-    full = ws.minimise()
+    full = ws.minimise(method=method)
     assert full.converged and full.energy <= stopped.energy
-    assert Workspace(c, surface).minimise(floor=2 * V0).iterations == 0
+    assert Workspace(c, surface).minimise(floor=2 * V0, method=method).iterations == 0
 
 
 def test_workspace_rejects_a_surface_beyond_its_pair_range():
@@ -92,21 +93,6 @@ def test_lbfgs_reaches_tolerance(surface):
     assert residual < 1e-25
     assert res.energy == pytest.approx(energy, rel=1e-9, abs=1e-30)
     assert energy < evaluate(c, surface).energy
-
-
-@pytest.mark.parametrize("surface", [smooth_disks(), Surface(n=10000, mu=1.0, eps=0.01)])
-def test_lbfgs_stops_below_the_floor_and_the_minimum_lies_lower(surface):
-    c = random_configuration(N=32, phi=0.6, seed=2)
-    if not surface.smooth:
-        c = minimise(c, smooth_disks(), FireParams(max_iter=20))[1]
-    ws = Workspace(c, surface)
-    floor = 1e-6 * evaluate(c, surface).energy
-    stopped = ws.minimise(floor=floor, method="lbfgs")
-    assert stopped.status == BELOW_FLOOR and not stopped.converged
-    assert 0 < stopped.iterations and stopped.energy < floor
-    assert evaluate(ws.config, surface).energy == pytest.approx(stopped.energy, rel=1e-9)
-    full = ws.minimise(method="lbfgs")
-    assert full.converged and full.energy <= stopped.energy
 
 
 def test_lbfgs_descends_every_step():
