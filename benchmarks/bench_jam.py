@@ -14,7 +14,8 @@ from roughjam.protocol import JamParams, jam
 CASES = {"smooth": rj.smooth_disks(),
          "eps0.25": rj.Surface(n=10000, mu=1.0, eps=0.25),
          "eps0.1": rj.Surface(n=10000, mu=1.0, eps=0.1),
-         "eps0.01": rj.Surface(n=10000, mu=1.0, eps=0.01)}
+         "eps0.01": rj.Surface(n=10000, mu=1.0, eps=0.01),
+         "mu4-eps0.25": rj.Surface(n=10000, mu=4.0, eps=0.25)}
 
 
 def case(name):

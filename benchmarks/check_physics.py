@@ -7,6 +7,9 @@ Both keep the corner-curvature bound on dt: without it FIRE needs several millio
 for one n = 10^4, eps = 0.01 jam and hits its cap (the test suite compares that bound with
 plain FIRE at N = 16).  The same seeds for both.
 Usage: python benchmarks/check_physics.py [--seeds 10] [--cases smooth,eps0.01]
+                                         [--variants fast,lbfgs,plain]
+Each variant is compared with the last one listed ("plain" by default), e.g.
+``--seeds 60 --cases eps0.01,mu4-eps0.25 --variants lbfgs,fast`` for L-BFGS against FIRE.
 """
 import argparse
 import math
@@ -23,12 +26,13 @@ VARIANTS = {"fast": (dict(), FireParams()),
 QUANTITIES = ("phi_J", "z_J", "n_m")
 
 
-def measure(cases, seeds, N=128):
+def measure(cases, seeds, N=128, variants=tuple(VARIANTS)):
     """{case: {variant: [packing summary, ...]}}"""
     out = {}
     for name in cases:
         out[name] = {}
-        for variant, (kw, fire) in VARIANTS.items():
+        for variant in variants:
+            kw, fire = VARIANTS[variant]
             out[name][variant] = [jam(CASES[name], JamParams(N=N, **kw), s, fire=fire).summary()
                                   for s in range(seeds)]
     return out
@@ -52,8 +56,9 @@ def table(results) -> str:
                          + " | ".join(f"{m:.4f} +- {se:.4f}" for m, se in stats) + " |")
             diffs.append(stats)
         *others, b = diffs
+        reference = list(variants)[-1]
         for variant, a in zip(variants, others):
-            lines.append(f"| {name} | {variant} - plain, in combined standard errors | | | | "
+            lines.append(f"| {name} | {variant} - {reference}, in combined standard errors | | | | "
                          + " | ".join(f"{(x[0] - y[0]) / math.hypot(x[1], y[1]):+.2f}"
                                       if math.hypot(x[1], y[1]) > 0 else "0"
                                       for x, y in zip(a, b)) + " |")
@@ -65,5 +70,6 @@ if __name__ == "__main__":
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--N", type=int, default=128)
     ap.add_argument("--cases", default="smooth,eps0.01")
+    ap.add_argument("--variants", default=",".join(VARIANTS))
     a = ap.parse_args()
-    print(table(measure(a.cases.split(","), a.seeds, a.N)))
+    print(table(measure(a.cases.split(","), a.seeds, a.N, a.variants.split(","))))
