@@ -32,6 +32,7 @@ import numba as nb
 from . import kernels
 from .neighbours import build_pairs, displacement_limit, max_displacement2
 
+# status codes of both minimisers (``minimiser`` takes them from here); STALLED is L-BFGS's own
 CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR, STALLED = 0, 1, 2, 3, 4, 5
 
 

@@ -20,11 +20,10 @@ import numba as nb
 import numpy as np
 
 from . import kernels
-from .lbfgs import LbfgsParams, lbfgs_loop
+from .lbfgs import BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, LbfgsParams, lbfgs_loop
 from .model import Configuration, Surface, check_box
 from .neighbours import PairList, build_pairs, displacement_limit, max_displacement2
 
-CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR = 0, 1, 2, 3, 4
 MESSAGES = {CONVERGED: "converged", MAX_ITER: "iteration cap reached", LIST_FULL: "pair list full",
             NOT_FINITE: "non-finite energy or force",
             BELOW_FLOOR: "energy plus kinetic energy below the floor"}
