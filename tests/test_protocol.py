@@ -127,6 +127,16 @@ def test_roughness_beyond_model_range_warns():
     assert not jam(Surface(n=10000, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1)).warnings
 
 
+def test_lbfgs_beyond_mu_1_warns_that_phi_J_differs_from_fire():
+    def warnings(mu, minimiser):
+        p = jam(Surface(n=10000, mu=mu, eps=0.1), JamParams(N=16, max_steps=1, minimiser=minimiser))
+        return p.warnings
+
+    assert any("phi_J" in w and "lbfgs" in w for w in warnings(2.0, "lbfgs"))
+    assert not warnings(1.0, "lbfgs")
+    assert not warnings(2.0, "fire")
+
+
 def test_too_small_box_fails_cleanly():
     p = jam(Surface(n=10, mu=2.0, eps=0.1), JamParams(N=8), seed=0)
     assert p.status == "failed" and "too small" in p.reason

@@ -153,6 +153,18 @@ def roughness_warnings(surface: Surface) -> tuple:
     return ()
 
 
+LBFGS_MU_LIMIT = 1.0
+
+
+def minimiser_warnings(surface: Surface, params: JamParams) -> tuple:
+    """A caveat for L-BFGS beyond mu = 1, where its phi_J differs from FIRE's (README)."""
+    if params.minimiser == "lbfgs" and surface.mu > LBFGS_MU_LIMIT:
+        return (f"minimiser 'lbfgs' at mu = {surface.mu:g} > {LBFGS_MU_LIMIT:g}: phi_J comes out "
+                "higher than with FIRE, the paper's minimiser (+0.007, 3.7 standard errors, at "
+                "mu = 4, eps = 0.25, N = 128); z_J and n_m agree",)
+    return ()
+
+
 def random_start(params: JamParams, seed: int) -> Configuration:
     """Uniform random centres and angles in [0, 2 pi) at phi_start."""
     rng = np.random.default_rng(seed)
@@ -184,7 +196,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         analysis = analyse(ws.config, surface, params.rattler_threshold) if status == "jammed" else None
         return Packing(ws.config, surface, params, seed, status, reason, analysis, fire, lbfgs,
                        iterations, steps, flips, time.perf_counter() - t0,
-                       roughness_warnings(surface))
+                       roughness_warnings(surface) + minimiser_warnings(surface, params))
 
     if not res.converged:
         return end("failed", f"relaxing the random start: FIRE {res.message}")
