@@ -1,15 +1,11 @@
-import numpy as np
+import sys
+from pathlib import Path
+
 import pytest
 
-from roughjam import Configuration
+sys.path.insert(0, str(Path(__file__).parent))
 
-
-def random_configuration(N=32, phi=0.9, seed=0, spread_angles=3.0):
-    """Random bidisperse (R = 0.5, 0.7) disks at packing fraction phi (overlapping)."""
-    rng = np.random.default_rng(seed)
-    rad = np.where(np.arange(N) % 2 == 0, 0.5, 0.7)
-    L = float(np.sqrt(np.pi * np.sum(rad**2) / phi))
-    return Configuration(rng.random((N, 2)) * L, rng.normal(scale=spread_angles, size=N), rad, L)
+from helpers import random_configuration  # noqa: E402
 
 
 @pytest.fixture

@@ -55,14 +55,13 @@ def record(packing) -> dict:
 
 def main() -> None:
     sys.path.insert(0, str(Path(__file__).parent))
-    from roughjam.profiles import TriangleSurface
-    from roughjam.protocol import JamParams, jam
+    from roughjam import JamParams, TriangleSurface, jam
 
     out = {}
     for name, case in CASES.items():
         p = jam(TriangleSurface(**case["surface"]), JamParams(N=N, minimiser=case["minimiser"]),
                 case["seed"])
-        out[name] = dict(record(p), iterations=p.fire_iterations)
+        out[name] = dict(record(p), iterations=p.fire_steps + p.lbfgs_evaluations)
         print(name, out[name]["measurements"]["phi_J"], out[name]["iterations"])
     PATH.write_text(json.dumps(out, indent=1) + "\n")
 

@@ -18,19 +18,43 @@ components f_n = -h and f_t = h R f'(omega) / r, hence
 |f_t / f_n| = R |f'(omega)| / r (paper).  With mu = 0 the angular part is
 skipped and h = r - R exactly: harmonic disks.
 
-The profile is the paper's triangle wave (``profiles.triangle_kernel``, called
-by name so that every kernel is compiled once and cached); another profile
-adds its kernel and a branch on a profile id here.
+The profile f is chosen by ``profile(omega, params)``, the one dispatch on the
+surface model: the namedtuple type of ``params`` (``Surface.params``) selects its
+kernel when numba compiles the caller, so each kernel is compiled once per model and
+cached, and no branch on the model is left in the loops.
 """
 from __future__ import annotations
 
 import math
 
 import numba as nb
+from numba import types
+from numba.extending import overload
 
 from .neighbours import (ARC, COS, D_X, D_Y, F_X, F_Y, G, INV_R, M_X, M_Y, R_SUM,
                          SERIES_OK, SIN, THETA_REF, V)
-from .profiles import triangle_kernel
+from .surfaces.sine import SineParams, sine_kernel
+from .surfaces.triangle import TriangleParams, triangle_kernel
+
+# the surface models' compiled profiles, by the type of their parameters
+PROFILE_KERNELS = {TriangleParams: triangle_kernel, SineParams: sine_kernel}
+
+
+def profile(omega, params):
+    """(f, f', f'') at omega of the surface whose kernel parameters are ``params``.
+
+    Compiled code only: numba picks the kernel from ``PROFILE_KERNELS`` by the
+    namedtuple type of ``params``.
+    """
+    raise TypeError("kernels.profile is callable from compiled code only")
+
+
+@overload(profile, inline="always")
+def _profile(omega, params):
+    if isinstance(params, types.BaseNamedTuple) and params.instance_class in PROFILE_KERNELS:
+        kernel = PROFILE_KERNELS[params.instance_class]
+        return lambda omega, params: kernel(omega, params)
+    return None
 
 
 @nb.njit(cache=True, inline="always")
@@ -61,7 +85,7 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
     if not rough:
         return dx, dy, r, r - R, 0.0, 0.0
     omega = (rad[i] * u[i] + rad[j] * u[j]) / R - math.atan2(dy, dx)
-    f, fp, _ = triangle_kernel(omega, params)
+    f, fp, _ = profile(omega, params)
     return dx, dy, r, r - R + R * f, fp, omega
 
 
@@ -160,7 +184,7 @@ def rough_terms(dx, dy, r, inv_r, R, a, theta, params):
     ``a`` = (R_i u_i + R_j u_j) / R, so omega = a - theta; r = |d|, inv_r = 1 / r.
     F_j = -h dh/dx_j = -h (n - (R f'/r) t).
     """
-    f, fp, _ = triangle_kernel(a - theta, params)
+    f, fp, _ = profile(a - theta, params)
     h = min(r - R + R * f, 0.0)
     c_n = -h * inv_r
     c_t = h * R * fp * inv_r * inv_r
@@ -191,9 +215,8 @@ def _evaluate_pairs(table, npairs, params):
     SERIES_OK, 1 where the angle series holds (0: the pair needs atan2).  No branches,
     no division but 1/r, and contiguous rows, so that the compiler vectorises it;
     ``error_model="numpy"`` lets a bad lane give inf/nan instead of raising (such
-    lanes are flagged 0 and recomputed).  ``params`` is copied into a tuple first, so
-    that it cannot alias ``table``."""
-    p = (params[0], params[1], params[2], params[3], params[4], params[5])
+    lanes are flagged 0 and recomputed).  ``params`` is a tuple, so it cannot alias
+    ``table``."""
     for k in range(npairs):
         c, s, dx, dy = table[COS, k], table[SIN, k], table[D_X, k], table[D_Y, k]
         r = math.sqrt(dx * dx + dy * dy)
@@ -201,7 +224,7 @@ def _evaluate_pairs(table, npairs, params):
         x = (c * dy - s * dx) * inv_r
         fx, fy, g, v = rough_terms(dx, dy, r, inv_r, table[R_SUM, k],
                                    table[ARC, k] * table[INV_R, k],
-                                   table[THETA_REF, k] + asin_series(x), p)
+                                   table[THETA_REF, k] + asin_series(x), params)
         table[F_X, k] = fx
         table[F_Y, k] = fy
         table[G, k] = g

@@ -19,33 +19,46 @@ that is not downhill is replaced by gamma0 F.  Every accepted step lowers V, so
 once V < floor the minimum that the descent reaches lies below the floor too
 (BELOW_FLOOR).  The loop also stops at max_i |F_i|^2 + (tau_i/R_i)^2 < tol
 (CONVERGED), after max_iter force evaluations (MAX_ITER), or when even the
-steepest direction gives no decrease (STALLED); ``minimiser.Workspace`` hands
-the last two over to FIRE.
+steepest direction gives no decrease (STALLED); ``Lbfgs.minimise`` hands the last
+two over to FIRE.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections import namedtuple
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numba as nb
+import numpy as np
 
-from . import kernels
+from . import checks, kernels
+from .fire import Fire
 from .neighbours import build_pairs, displacement_limit, max_displacement2
+from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, STALLED,
+                     MinimiseResult, Status)
+from .surfaces import Surface
+from .system import System
 
-# status codes of both minimisers (``minimiser`` takes them from here); STALLED is L-BFGS's own
-CONVERGED, MAX_ITER, LIST_FULL, NOT_FINITE, BELOW_FLOOR, STALLED = 0, 1, 2, 3, 4, 5
+LbfgsState = namedtuple("LbfgsState", "evaluations npairs energy max_residual scale")
+LbfgsState.__doc__ = "Where an L-BFGS loop is (float64; npairs is the pair count)."
+LbfgsConstants = namedtuple("LbfgsConstants", "tol max_iter floor gamma0 max_step c1")
+LbfgsConstants.__doc__ = "L-BFGS's constants (float64); max_step in units of length."
+LbfgsWork = namedtuple("LbfgsWork", "S Y rho alph d x_old f_old")
+LbfgsWork.__doc__ = "Work arrays: S, Y (m, N, 3); rho, alph (m,); d, x_old, f_old (N, 3)."
 
 
 @dataclass(frozen=True)
 class LbfgsParams:
     """Parameters of L-BFGS (the convergence threshold is ``FireParams.tol``).
 
-    memory   -- number m of stored pairs (s_k, y_k)
-    max_iter -- force evaluations before the minimisation is handed over to FIRE
-    max_step -- largest move of a particle or an arc length in one step, as a
-                fraction of the smallest radius
-    gamma0   -- H_0 = gamma0 I for the first step (a steepest-descent step)
-    c1       -- Armijo constant of the backtracking line search
+    Attributes:
+        memory: number m of stored pairs (s_k, y_k).
+        max_iter: force evaluations before the minimisation is handed over to FIRE.
+        max_step: largest move of a particle or an arc length in one step, as a
+            fraction of the smallest radius.
+        gamma0: H_0 = gamma0 I for the first step (a steepest-descent step).
+        c1: Armijo constant of the backtracking line search.
     """
 
     memory: int = 5
@@ -54,17 +67,13 @@ class LbfgsParams:
     gamma0: float = 0.1
     c1: float = 1e-4
 
+    CHECKS: ClassVar[dict] = {"memory": checks.integer(lo=1), "max_iter": checks.integer(lo=1),
+                              "max_step": checks.number(lo=0.0, lo_open=True),
+                              "gamma0": checks.number(lo=0.0, lo_open=True),
+                              "c1": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True)}
+
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            want_int = f.type in ("int", int)
-            if isinstance(v, bool) or not isinstance(v, int if want_int else (int, float)):
-                raise ValueError(f"{f.name} must be {'an integer' if want_int else 'a number'} "
-                                 f"(got {v!r})")
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{f.name} must be finite and > 0 (got {v!r})")
-        if self.c1 >= 1:
-            raise ValueError(f"c1 must be < 1 (got {self.c1!r})")
+        checks.validate(self)
 
 
 @nb.njit(cache=True, inline="always")
@@ -139,22 +148,23 @@ def _move(pos, u, arc, inv_rad, x_old, d, t, ref, scale):
 
 
 @nb.njit(cache=True)
-def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, ref, rank,
-               angles, force, S, Y, rho, alph, d, x_old, f_old, st, c):
-    """Run L-BFGS (module docstring) until a stop; returns the status code.
+def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force, work, state, c):
+    """Run L-BFGS (module docstring) until a stop; returns (status code, LbfgsState).
 
-    ``S``, ``Y`` (m x N x 3), ``rho``, ``alph`` (m), ``d``, ``x_old``, ``f_old``
-    (N x 3) are work arrays.  ``st = [evaluations, npairs, energy, max_residual,
-    scale]`` is read and written; the history starts empty.  ``c = [tol, max_iter,
-    floor, gamma0, max_step, c1]``, max_step in units of length.  The pair list is
-    kept and rebuilt as in ``minimiser.fire_loop``; ``u`` and ``arc`` None
+    ``work`` (``LbfgsWork``) holds the work arrays; ``state`` (``LbfgsState``) is where
+    the loop starts (the history starts empty); ``c`` (``LbfgsConstants``).  The pair
+    list ``nbr`` is kept and rebuilt as in ``fire.fire_loop``; ``u`` and ``arc`` None
     (frictionless disks) restrict the loop to the translations.
 
     No fastmath here: compiling a fastmath caller first changed the cached code of the
     force kernels it calls, and with it FIRE's trajectories.
     """
-    tol, max_iter, floor, gamma0, max_step, c1 = c[0], c[1], c[2], c[3], c[4], c[5]
-    it, npairs, scale = st[0], int(st[1]), st[4]
+    tol, max_iter, floor, gamma0, max_step, c1 = c.tol, c.max_iter, c.floor, c.gamma0, \
+        c.max_step, c.c1
+    S, Y, rho, alph, d, x_old, f_old = work
+    pairs, table, ref, rank = nbr.pairs, nbr.table, nbr.ref, nbr.rank
+    reach, skin, angles = nbr.reach, nbr.skin, nbr.angles
+    it, npairs, scale = state.evaluations, int(state.npairs), state.scale
     N = pos.shape[0]
     nc = 2 if u is None else 3
     if u is None:
@@ -168,8 +178,8 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, 
         npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
         scale, limit = 1.0, 0.5 * skin
         if npairs > pairs.shape[0]:
-            st[1] = npairs
-            return LIST_FULL
+            return LIST_FULL, LbfgsState(state.evaluations, float(npairs), state.energy,
+                                         state.max_residual, state.scale)
     limit2 = limit * limit
     V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
     res = residual(force, nc)
@@ -250,5 +260,56 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, reach, skin, pairs, table, 
             stored = min(stored + 1, S.shape[0])
         else:
             newest = (newest - 1) % S.shape[0]
-    st[0], st[1], st[2], st[3], st[4] = it, npairs, V, res, scale
-    return status
+    return status, LbfgsState(it, float(npairs), V, res, scale)
+
+
+class Lbfgs:
+    """L-BFGS handing over to a FIRE: ``Lbfgs(params, fire).minimise(system, surface, floor)``.
+
+    L-BFGS runs first and stops below the floor (every step of it lowers V); otherwise
+    it hands the minimisation over to ``fire`` once it has converged (FIRE then only
+    confirms the minimum), stalled or spent ``LbfgsParams.max_iter`` evaluations.
+    """
+
+    name: ClassVar[str] = "lbfgs"
+
+    def __init__(self, params: LbfgsParams = LbfgsParams(), fire: Fire | None = None):
+        self.params = params
+        self.fire = fire if fire is not None else Fire()
+        self._work = None
+
+    def work(self, N: int) -> LbfgsWork:
+        """Work arrays for N particles, kept between calls."""
+        m = self.params.memory
+        if self._work is None or self._work.d.shape[0] != N:
+            self._work = LbfgsWork(np.zeros((m, N, 3)), np.zeros((m, N, 3)), np.zeros(m),
+                                   np.zeros(m), np.zeros((N, 3)), np.zeros((N, 3)),
+                                   np.zeros((N, 3)))
+        return self._work
+
+    def minimise(self, system: System, surface: Surface, floor: float = 0.0,
+                 confirm: bool | None = None) -> MinimiseResult:
+        """L-BFGS, then (unless it stopped below the floor) FIRE with ``confirm``."""
+        system.prepare(surface)
+        p, u, arc = self.params, None, None
+        if not surface.smooth:
+            u, arc = system.u, system.arc
+        c = LbfgsConstants(self.fire.params.tol, float(p.max_iter), floor, p.gamma0,
+                           p.max_step * float(system.radii.min()), p.c1)
+        state = LbfgsState(0.0, 0.0, 0.0, 0.0, 1.0)
+        work, params = self.work(system.N), surface.params
+
+        def loop():
+            nonlocal state
+            state = state._replace(npairs=float(system.plist.count), scale=system.plist.scale)
+            status, state = lbfgs_loop(system.pos, u, arc, system.radii, system.inv_rad, system.L,
+                                       params, system.neighbours(), system.force, work, state, c)
+            return status, int(state.npairs), state.scale
+
+        status = system.run(loop)
+        done = int(state.evaluations)
+        if status in (BELOW_FLOOR, NOT_FINITE):
+            return MinimiseResult(Status(status), 0, done, float(state.energy),
+                                  float(state.max_residual))
+        r = self.fire.minimise(system, surface, floor, confirm)
+        return MinimiseResult(r.status, r.fire_steps, done, r.energy, r.max_residual)

@@ -13,9 +13,7 @@ import numpy as np
 
 from . import kernels
 from .neighbours import PairList
-from .profiles import TriangleSurface
-
-Surface = TriangleSurface
+from .surfaces import Surface
 
 
 def _frozen(a) -> np.ndarray:
@@ -87,7 +85,8 @@ class Contacts:
 
     f_n = -h > 0 and f_t = h (R_i + R_j) f'(omega) / r are the components of the
     force on j along the unit vector from i to j and its left normal;
-    ``mobilised`` marks omega on a linear piece of the profile (|f'| = mu, mu > 0).
+    ``mobilised`` marks the fully mobilised contacts (``Surface.mobilised``: for the
+    triangle profile omega on a linear piece, |f'| = mu > 0).
     """
 
     i: np.ndarray
@@ -139,7 +138,6 @@ def contacts(config: Configuration, surface: Surface) -> Contacts:
                              plist.pairs, plist.count, surface.params, reach**2,
                              not surface.smooth, out)
     out = out[:c]
-    fp = out[:, 6]
-    mobilised = (np.abs(fp) >= surface.mu) if not surface.smooth else np.zeros(c, bool)
+    mobilised = surface.mobilised(out[:, 6])
     return Contacts(out[:, 0].astype(np.int64), out[:, 1].astype(np.int64), out[:, 2],
                     out[:, 3], out[:, 4], out[:, 5], mobilised)

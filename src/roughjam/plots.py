@@ -5,7 +5,8 @@ The folder holds ``results.csv`` (one row per jam) and the packing files that it
 point is the mean over seeds with its standard error as the error bar.
 
     fig2  the profile f(theta) (no simulation)
-    fig3  z_J(mu), phi_J(mu) at eps = 0.1, one curve per n
+    fig3  z_J(mu), phi_J(mu) at eps = 0.1, one curve per n (and one per n of the
+          sine profile, if the sweep has one)
     fig4  z_J(mu), phi_J(mu) at n = 10^4, one curve per eps, with the theory line
           z_J = 4 - CDF_inf(mu) (paper Eq. 11; CDF_inf from mu = 4, eps = 0.01)
     fig5  CDFs of |f_t/(mu f_n)| at n = 10^4 for eps = 0.25, 0.1, 0.01, and of
@@ -15,7 +16,7 @@ point is the mean over seeds with its standard error as the error bar.
 A figure whose data are missing is not drawn; a message says which sweep points
 it needs.  Points at mu = 0 do not appear on the log mu axes.  Figures are
 ``matplotlib.figure.Figure`` objects (no pyplot state), saved with Agg (PNG)
-and the PDF backend.
+and the PDF backend.  No command-line code here (``cli.figures``).
 """
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ import pandas as pd
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from .model import Surface
+from .files import atomic_write
+from .surfaces import TriangleSurface
 
 N_ROUGH = 10000             # n of Figs. 4-6
 EPS_FIG3 = 0.1
@@ -40,10 +42,18 @@ MARKERS = "osD^vp<>h*"
 # ---------------------------------------------------------------- data
 
 
-def load_results(results_dir: str | os.PathLike) -> pd.DataFrame:
-    """The jammed rows of ``results_dir/results.csv``."""
+def jammed_rows(results_dir: str | os.PathLike) -> pd.DataFrame:
+    """The jammed rows of ``results_dir/results.csv`` (a table without a profile column,
+    from before the sine profile, holds triangles)."""
     df = pd.read_csv(Path(results_dir) / "results.csv")
+    if "profile" not in df:
+        df["profile"] = "triangle"
     return df[df["status"] == "jammed"].reset_index(drop=True)
+
+
+def triangles(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the paper's triangle profile."""
+    return df[df["profile"] == TriangleSurface.profile]
 
 
 def select(df: pd.DataFrame, **values) -> pd.DataFrame:
@@ -100,7 +110,7 @@ def _errorbars(ax, x, y, label, marker, **kw):
 def _vs_mu(axes, means: pd.DataFrame, by: str, label) -> None:
     """z_J(mu) on axes[0] and phi_J(mu) on axes[1], one curve per value of ``by``."""
     means = means[means["mu"] > 0]
-    for k, (value, sub) in enumerate(means.groupby(by)):
+    for k, (value, sub) in enumerate(means.groupby(by, sort=False)):
         sub = sub.sort_values("mu")
         for ax, col in zip(axes, ("z_J", "phi_J")):
             _errorbars(ax, sub["mu"], sub[col], label(value), MARKERS[k % len(MARKERS)],
@@ -136,7 +146,7 @@ def save(fig: Figure, out_dir: str | os.PathLike, name: str) -> list[Path]:
     """Write ``name.png`` and ``name.pdf`` to ``out_dir``."""
     paths = [Path(out_dir) / f"{name}.{ext}" for ext in ("png", "pdf")]
     for path in paths:
-        fig.savefig(path, dpi=150)
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=150, format=path.suffix[1:]))
     return paths
 
 
@@ -149,9 +159,10 @@ def figure2() -> Figure:
     a, b = fig.subplots(1, 2)
     theta = np.linspace(0, np.pi, 1001)
     for n in (2, 4, 8):
-        a.plot(theta, Surface(n=n, mu=1.0, eps=0.1).f(theta)[0], label=f"$n = {n}$")
+        a.plot(theta, TriangleSurface(n=n, mu=1.0, eps=0.1).f(theta)[0], label=f"$n = {n}$")
     for eps in (0.25, 0.1, 0.01):
-        b.plot(theta, Surface(n=2, mu=1.0, eps=eps).f(theta)[0], label=rf"$\varepsilon = {eps:g}$")
+        b.plot(theta, TriangleSurface(n=2, mu=1.0, eps=eps).f(theta)[0],
+               label=rf"$\varepsilon = {eps:g}$")
     a.set_ylabel(r"$f(\theta)/\mu$")
     a.set_title(r"(a) $\varepsilon = 0.1$", loc="left", fontsize="medium")
     b.set_ylabel(r"$f(\theta)$")
@@ -163,19 +174,23 @@ def figure2() -> Figure:
 
 
 def figure3(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
-    """z_J(mu) and phi_J(mu) at eps = 0.1, one curve per n."""
-    rows = select(df, eps=EPS_FIG3)
+    """z_J(mu) and phi_J(mu) at eps = 0.1, one curve per n; sine profiles as curves of their own."""
+    rows = select(triangles(df), eps=EPS_FIG3)
     if rows.empty:
         return None, [f"fig3: needs eps={EPS_FIG3:g} at several mu and n (found none)"]
+    rows = pd.concat([rows, df[df["profile"] != TriangleSurface.profile]])
+    rows = rows.assign(curve=[f"$n = {n:g}$" if p == TriangleSurface.profile else f"{p}, $n = {n:g}$"
+                              for p, n in zip(rows["profile"], rows["n"])])
     fig = Figure(figsize=(8, 3.2), layout="constrained")
-    _vs_mu(fig.subplots(1, 2), point_means(rows, ["n", "mu"]), "n", lambda n: f"$n = {n:g}$")
+    _vs_mu(fig.subplots(1, 2), point_means(rows, ["profile", "n", "curve", "mu"]), "curve",
+           lambda c: c)
     fig.suptitle(rf"$\varepsilon = {EPS_FIG3:g}$", fontsize="medium")
     return fig, []
 
 
 def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     """z_J(mu) and phi_J(mu) at n = 10^4 per eps, with z_J = 4 - CDF_inf(mu)."""
-    rows = select(df, n=N_ROUGH)
+    rows = select(triangles(df), n=N_ROUGH)
     if rows.empty:
         return None, [f"fig4: needs n={N_ROUGH} at several eps (found none)"]
     fig = Figure(figsize=(8, 3.2), layout="constrained")
@@ -199,7 +214,7 @@ def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
 
 def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     """CDFs of |f_t/(mu f_n)| for eps = 0.25, 0.1, 0.01 and of |f_t/f_n| at eps = 0.01."""
-    rows = select(df, n=N_ROUGH)
+    rows = select(triangles(df), n=N_ROUGH)
     rows = rows[rows["mu"] > 0]
     lost = missing_files(results_dir, rows)
     messages = [f"fig5: {_not_found(lost)}, skipped"] if lost else []
@@ -231,7 +246,7 @@ def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
 
 def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
     """n_m against z_J at n = 10^4, one marker set per eps, with n_m = z_J - 3."""
-    rows = select(df, n=N_ROUGH)
+    rows = select(triangles(df), n=N_ROUGH)
     if rows.empty:
         return None, [f"fig6: needs n={N_ROUGH} at several mu and eps (found none)"]
     fig = Figure(figsize=(4.5, 3.6), layout="constrained")
@@ -252,7 +267,7 @@ def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
 def write_figures(results_dir: str | os.PathLike,
                   out_dir: str | os.PathLike) -> tuple[list[Path], list[str]]:
     """Draw every figure that has data; return the files written and the messages."""
-    df = load_results(results_dir)
+    df = jammed_rows(results_dir)
     drawn = [("fig2", (figure2(), [])), ("fig3", figure3(df)),
              ("fig4", figure4(df, results_dir)), ("fig5", figure5(df, results_dir)),
              ("fig6", figure6(df))]
@@ -267,36 +282,3 @@ def write_figures(results_dir: str | os.PathLike,
 def make_figures(results_dir: str | os.PathLike, out_dir: str | os.PathLike) -> list[str]:
     """Write fig2..fig6 (PNG and PDF) to ``out_dir``; return the missing-data messages."""
     return write_figures(results_dir, out_dir)[1]
-
-
-# ---------------------------------------------------------------- command line
-
-
-def add_parser(sub):
-    """Add ``roughjam figures RESULTS_FOLDER -o FIGURES_FOLDER`` to argparse subparsers."""
-    p = sub.add_parser("figures", help="draw the paper's Figs. 2-6 from a results folder")
-    p.add_argument("results", type=Path, metavar="RESULTS_FOLDER",
-                   help="folder with results.csv and the packing files")
-    p.add_argument("-o", "--output", type=Path, metavar="FIGURES_FOLDER",
-                   help="folder for fig2..fig6 .png/.pdf (default RESULTS_FOLDER/figures)")
-    p.set_defaults(run=run_figures)
-    return p
-
-
-def run_figures(args) -> int:
-    """Check the folders, write the figures, print the files and the messages."""
-    from .cli import UsageError
-
-    results = args.results
-    if not results.is_dir():
-        raise UsageError(f"results folder {results} does not exist")
-    if not (results / "results.csv").is_file():
-        raise UsageError(f"results folder {results} has no results.csv")
-    out = args.output if args.output is not None else results / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--output must be a folder ({out} is a file)")
-    out.mkdir(parents=True, exist_ok=True)
-    files, messages = write_figures(results, out)
-    for line in [str(f) for f in files] + messages:
-        print(line)
-    return 0

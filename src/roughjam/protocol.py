@@ -2,28 +2,32 @@
 
 From a random configuration at phi_start (relaxed first as frictionless disks,
 see ``JamParams``), the box is rescaled so that phi -> phi + dphi and V is
-minimised with FIRE.  When a minimum has V/N > v_low while compressing, dphi
--> -dphi/2 (decompress); when V/N < v_low while decompressing, dphi -> -dphi/2
-again.  The jam ends when v_low < V/N < v_high.  It fails, with its reason,
-if FIRE does not converge, |dphi| falls below dphi_min, or max_steps is hit.
+minimised (FIRE by default).  When a minimum has V/N > v_low while compressing,
+dphi -> -dphi/2 (decompress); when V/N < v_low while decompressing, dphi -> -dphi/2
+again.  The jam ends when v_low < V/N < v_high.  It fails, with its reason, if a
+minimisation does not converge, |dphi| falls below dphi_min, or max_steps is hit.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields
-from typing import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
+from . import checks
 from .analysis import Analysis, analyse
+from .fire import FireParams
 from .lbfgs import LbfgsParams
-from .minimiser import BELOW_FLOOR, FireParams, Workspace
-from .model import Configuration, Surface
-from .profiles import smooth_disks
+from .minimisers import MINIMISERS, make_minimiser
+from .model import Configuration
+from .result import Status
+from .surfaces import Surface, smooth_disks
+from .system import System
 
 ROUGHNESS_LIMIT = 0.1
-MINIMISERS = Workspace.METHODS
+LBFGS_MU_LIMIT = 1.0
 
 
 @dataclass(frozen=True)
@@ -46,8 +50,8 @@ class JamParams:
                          state.  False runs every minimisation to FIRE's tolerance, as the
                          paper words it; the jammed packing is fully minimised either way
     minimiser         -- "fire" (the paper's) or "lbfgs": L-BFGS, handing over to FIRE
-                         when it stalls (``minimiser.Workspace.minimise``); the same
-                         tolerance and the same verdicts, other trajectories
+                         when it stalls (``lbfgs.Lbfgs``); the same tolerance and the
+                         same verdicts, other trajectories
     """
 
     N: int = 128
@@ -63,38 +67,22 @@ class JamParams:
     stop_below_window: bool = True
     minimiser: str = "fire"
 
-    def __post_init__(self):
-        def bad(name, allowed):
-            raise ValueError(f"{name} must be {allowed} (got {getattr(self, name)!r})")
+    CHECKS: ClassVar[dict] = {
+        "N": checks.integer(lo=2), "radius_small": checks.number(lo=0.0, lo_open=True),
+        "radius_large": checks.number(lo=0.0, lo_open=True),
+        "phi_start": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        "dphi": checks.number(lo=0.0, lo_open=True), "v_low": checks.number(lo=0.0, lo_open=True),
+        "v_high": checks.number(lo=0.0, lo_open=True),
+        "dphi_min": checks.number(lo=0.0, lo_open=True), "max_steps": checks.integer(lo=1),
+        "rattler_threshold": checks.integer(lo=0), "stop_below_window": checks.boolean,
+        "minimiser": checks.choice(*MINIMISERS)}
 
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.type in ("bool", bool):
-                if not isinstance(v, bool):
-                    bad(f.name, "true or false")
-                continue
-            if f.type in ("str", str):
-                if v not in MINIMISERS:
-                    bad(f.name, " or ".join(repr(m) for m in MINIMISERS))
-                continue
-            want_int = f.type in ("int", int)
-            if isinstance(v, bool) or not isinstance(v, int if want_int else (int, float)):
-                bad(f.name, "an integer" if want_int else "a number")
-            if not math.isfinite(v):
-                bad(f.name, "finite")
-        if self.N < 2:
-            bad("N", "an integer >= 2")
-        for name in ("radius_small", "radius_large", "dphi", "v_low", "dphi_min", "max_steps"):
-            if getattr(self, name) <= 0:
-                bad(name, "> 0")
+    def __post_init__(self):
+        checks.validate(self)
         if self.radius_large < self.radius_small:
-            bad("radius_large", f">= radius_small ({self.radius_small})")
-        if not 0 < self.phi_start < 1:
-            bad("phi_start", "in (0, 1)")
+            checks.fail("radius_large", f">= radius_small ({self.radius_small})", self.radius_large)
         if self.v_high <= self.v_low:
-            bad("v_high", f"> v_low ({self.v_low})")
-        if self.rattler_threshold < 0:
-            bad("rattler_threshold", ">= 0")
+            checks.fail("v_high", f"> v_low ({self.v_low})", self.v_high)
 
     def radii(self) -> np.ndarray:
         """Radii: N//2 small then N - N//2 large."""
@@ -109,9 +97,12 @@ class JamParams:
 class Packing:
     """The outcome of one jam.
 
-    status is "jammed" or "failed"; ``reason`` says why a jam failed.
-    ``analysis`` is None for a failed jam.  ``warnings`` lists caveats (such as a
-    roughness amplitude beyond the model's perturbative range).
+    Attributes:
+        status: "jammed" or "failed"; ``reason`` says why a jam failed.
+        analysis: the measurements (None for a failed jam).
+        fire_steps, lbfgs_evaluations: the work of all its minimisations.
+        warnings: caveats (such as a roughness amplitude beyond the model's
+            perturbative range).
     """
 
     config: Configuration
@@ -123,7 +114,8 @@ class Packing:
     analysis: Analysis | None = None
     fire: FireParams = FireParams()
     lbfgs: LbfgsParams = LbfgsParams()
-    fire_iterations: int = 0
+    fire_steps: int = 0
+    lbfgs_evaluations: int = 0
     steps: int = 0
     flips: int = 0
     wall_time: float = 0.0
@@ -136,11 +128,10 @@ class Packing:
     def summary(self) -> dict:
         """Flat JSON-ready record of parameters, status and measurements."""
         out = dict(status=self.status, reason=self.reason, seed=self.seed, N=self.params.N,
-                   n=self.surface.n, mu=self.surface.mu, eps=self.surface.eps,
-                   minimiser=self.params.minimiser,
-                   max_f=self.surface.max_f, fire_iterations=self.fire_iterations,
-                   steps=self.steps, flips=self.flips, wall_time=self.wall_time,
-                   warnings=list(self.warnings))
+                   **self.surface.to_attrs(), max_f=self.surface.max_f,
+                   minimiser=self.params.minimiser, fire_steps=self.fire_steps,
+                   lbfgs_evaluations=self.lbfgs_evaluations, steps=self.steps, flips=self.flips,
+                   wall_time=self.wall_time, warnings=list(self.warnings))
         if self.analysis is not None:
             out.update(self.analysis.measurements.to_dict())
         return out
@@ -153,15 +144,12 @@ def roughness_warnings(surface: Surface) -> tuple:
     return ()
 
 
-LBFGS_MU_LIMIT = 1.0
-
-
 def minimiser_warnings(surface: Surface, params: JamParams) -> tuple:
-    """A caveat for L-BFGS beyond mu = 1, where its phi_J differs from FIRE's (README)."""
-    if params.minimiser == "lbfgs" and surface.mu > LBFGS_MU_LIMIT:
-        return (f"minimiser 'lbfgs' at mu = {surface.mu:g} > {LBFGS_MU_LIMIT:g}: phi_J comes out "
-                "higher than with FIRE, the paper's minimiser (+0.007, 3.7 standard errors, at "
-                "mu = 4, eps = 0.25, N = 128); z_J and n_m agree",)
+    """A caveat for L-BFGS beyond mu = 1, where its phi_J differs from FIRE's."""
+    if params.minimiser == "lbfgs" and surface.max_slope > LBFGS_MU_LIMIT:
+        return (f"minimiser 'lbfgs' at mu = {surface.max_slope:g} > {LBFGS_MU_LIMIT:g}: phi_J "
+                "comes out higher than with FIRE, the paper's minimiser (docs/minimisers.md); "
+                "z_J and n_m agree",)
     return ()
 
 
@@ -174,50 +162,71 @@ def random_start(params: JamParams, seed: int) -> Configuration:
 
 
 Progress = Callable[[dict], None]
+Observer = Callable[[str, Configuration, dict], Any]
 
 
 def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         fire: FireParams = FireParams(), progress: Progress | None = None,
-        lbfgs: LbfgsParams = LbfgsParams()) -> Packing:
+        lbfgs: LbfgsParams = LbfgsParams(), observer: Observer | None = None) -> Packing:
     """Run the protocol once; deterministic for a given seed.
 
-    Every minimisation uses ``params.minimiser``; ``lbfgs`` is used only by "lbfgs".
+    Args:
+        surface: the surface model.
+        params: the protocol; every minimisation uses ``params.minimiser``.
+        fire, lbfgs: the minimisers' parameters (``lbfgs`` only for "lbfgs").
+        progress: called after every step with a dict (phi, energy_per_particle, dphi,
+            flips, steps, iterations).
+        observer: called as ``observer(event, config, info)`` with event "start" (the
+            relaxed random start), "step", "flip" and "end", for trajectories.
     """
     t0 = time.perf_counter()
-    ws = Workspace(random_start(params, seed), surface, fire, lbfgs)
-    method = params.minimiser
-    res = ws.minimise(smooth_disks(), method=method)
-    iterations, steps, flips = res.iterations, 0, 0
-    rad2 = float(np.sum(ws.radii**2))
-    phi, dphi = ws.phi, params.dphi
+    system = System(random_start(params, seed), surface, fire.skin)
+    minimiser = make_minimiser(params.minimiser, fire, lbfgs)
+    res = minimiser.minimise(system, smooth_disks())
+    work = [res.fire_steps, res.lbfgs_evaluations]
+    steps, flips = 0, 0
+    rad2 = float(np.sum(system.radii**2))
+    phi, dphi = system.phi, params.dphi
     floor = params.v_low * params.N if params.stop_below_window else 0.0
 
+    def notify(event, e):
+        if observer is not None:
+            observer(event, system.config, dict(phi=phi, energy_per_particle=e, step=steps,
+                                                flips=flips))
+
     def end(status, reason=""):
-        analysis = analyse(ws.config, surface, params.rattler_threshold) if status == "jammed" else None
-        return Packing(ws.config, surface, params, seed, status, reason, analysis, fire, lbfgs,
-                       iterations, steps, flips, time.perf_counter() - t0,
+        config = system.config
+        analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
+        notify("end", analysis.measurements.energy_per_particle if analysis else math.nan)
+        return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
+                       work[0], work[1], steps, flips, time.perf_counter() - t0,
                        roughness_warnings(surface) + minimiser_warnings(surface, params))
 
+    def add(r):
+        work[0] += r.fire_steps
+        work[1] += r.lbfgs_evaluations
+        return r.iterations
+
     if not res.converged:
-        return end("failed", f"relaxing the random start: FIRE {res.message}")
+        return end("failed", f"relaxing the random start: {minimiser.name} {res.message}")
+    notify("start", res.energy / params.N)
     while True:
         if steps >= params.max_steps:
             return end("failed", f"step budget max_steps={params.max_steps} exhausted at phi={phi:.6f}")
         phi += dphi
         L = math.sqrt(math.pi * rad2 / phi)
-        if L <= ws.min_box_length:
+        if L <= system.min_box_length:
             return end("failed", f"box_length {L:.4g} at phi={phi:.4f} is below "
-                                 f"{ws.min_box_length:.4g}, too small for N={params.N}")
-        ws.set_box(L)
-        res = ws.minimise(floor=floor, method=method)
-        step_iterations = res.iterations
+                                 f"{system.min_box_length:.4g}, too small for N={params.N}")
+        system.set_box(L)
+        res = minimiser.minimise(system, surface, floor=floor)
+        step_iterations = add(res)
         if res.converged and params.v_low < res.energy / params.N < params.v_high:
-            res = ws.minimise(confirm=True, method=method)   # on a fresh list, as evaluate() sees it
-            step_iterations += res.iterations
-        iterations += step_iterations
+            res = minimiser.minimise(system, surface, confirm=True)  # on a fresh list, as evaluate() sees it
+            step_iterations += add(res)
         steps += 1
-        if not (res.converged or res.status == BELOW_FLOOR):
-            return end("failed", f"FIRE {res.message} at phi={phi:.10f} "
+        if not (res.converged or res.status == Status.BELOW_FLOOR):
+            return end("failed", f"{minimiser.name} {res.message} at phi={phi:.10f} "
                                  f"(max residual {res.max_residual:.3g})")
         e = res.energy / params.N
         if progress is not None:
@@ -225,8 +234,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
                           iterations=step_iterations))
         if params.v_low < e < params.v_high:
             return end("jammed")
+        notify("step", e)
         if (dphi > 0 and e >= params.v_low) or (dphi < 0 and e <= params.v_low):
             dphi = -dphi / 2
             flips += 1
+            notify("flip", e)
             if abs(dphi) < params.dphi_min:
                 return end("failed", f"|dphi| fell below dphi_min={params.dphi_min:g} at phi={phi:.12f}")

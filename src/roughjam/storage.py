@@ -1,20 +1,20 @@
 """One self-describing HDF5 file per packing, written atomically.
 
-Layout (float64 throughout):
+Layout (float64 throughout; docs/file-format.md):
   /positions (N, 2), /angles (N,), /radii (N,), /rattler (N,) bool
   /contacts/{i, j, h, omega, f_n, f_t, mobilised}
-  root attributes: box_length, n, mu, eps, max_f, seed, N, status, reason,
-  warnings, roughjam_version, fire_iterations, steps, flips, wall_time, every
-  JamParams field (N, dphi, minimiser, ...), every FireParams field as fire_<name>,
-  every LbfgsParams field as lbfgs_<name>, and every measurement (phi_J, z_J, n_m, n_rattlers, ...) of a jammed packing.
+  root attributes: box_length, the surface (``Surface.to_attrs``: profile and its
+  parameters), max_f, seed, N, status, reason, warnings, roughjam_version,
+  fire_steps, lbfgs_evaluations, steps, flips, wall_time, every JamParams field
+  (N, dphi, minimiser, ...), every FireParams field as fire_<name>, every
+  LbfgsParams field as lbfgs_<name>, and every measurement (phi_J, z_J, n_m,
+  n_rattlers, ...) of a jammed packing.
 
-The file is written under a temporary name in the target folder and renamed
-into place, so a killed run never leaves a file that loads as a result.
+Files of format 0.1 (no ``profile``, a single ``fire_iterations`` count) load too.
 """
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import fields
 from pathlib import Path
 
@@ -23,10 +23,12 @@ import numpy as np
 
 from . import __version__
 from .analysis import Measurements, analyse
+from .files import atomic_write
+from .fire import FireParams
 from .lbfgs import LbfgsParams
-from .minimiser import FireParams
-from .model import Configuration, Surface
+from .model import Configuration
 from .protocol import JamParams, Packing
+from .surfaces import from_attrs
 
 CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
@@ -36,11 +38,11 @@ def _write(f: h5py.File, p: Packing) -> None:
     for name, data in (("positions", c.positions), ("angles", c.angles), ("radii", c.radii)):
         f.create_dataset(name, data=np.asarray(data, dtype=np.float64))
     a = f.attrs
-    a.update(dict(box_length=c.box_length, n=p.surface.n, mu=p.surface.mu, eps=p.surface.eps,
-                  max_f=p.surface.max_f, seed=p.seed, status=p.status, reason=p.reason,
-                  warnings="\n".join(p.warnings), roughjam_version=__version__,
-                  fire_iterations=p.fire_iterations, steps=p.steps, flips=p.flips,
-                  wall_time=p.wall_time))
+    a.update(p.surface.to_attrs())
+    a.update(dict(box_length=c.box_length, max_f=p.surface.max_f, seed=p.seed, status=p.status,
+                  reason=p.reason, warnings="\n".join(p.warnings), roughjam_version=__version__,
+                  fire_steps=p.fire_steps, lbfgs_evaluations=p.lbfgs_evaluations,
+                  steps=p.steps, flips=p.flips, wall_time=p.wall_time))
     a.update(p.params.to_dict())
     a.update({f"fire_{k.name}": getattr(p.fire, k.name) for k in fields(FireParams)})
     a.update({f"lbfgs_{k.name}": getattr(p.lbfgs, k.name) for k in fields(LbfgsParams)})
@@ -54,24 +56,13 @@ def _write(f: h5py.File, p: Packing) -> None:
 
 
 def save_packing(path: str | os.PathLike, packing: Packing) -> Path:
-    """Write ``packing`` to ``path`` atomically (temporary file, fsync, rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    try:
+    """Write ``packing`` to ``path`` atomically (``files.atomic_write``)."""
+
+    def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as f:
             _write(f, packing)
-            f.flush()
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+
+    return atomic_write(path, write)
 
 
 # Fields added after the first file format, with the value files without them were made with
@@ -90,21 +81,30 @@ def _attrs(a, cls, prefix=""):
     return cls(**out)
 
 
+def work_counts(a, minimiser: str) -> dict:
+    """fire_steps and lbfgs_evaluations; format 0.1 stored only their sum (fire_iterations)."""
+    if "fire_steps" in a:
+        return dict(fire_steps=int(a["fire_steps"]), lbfgs_evaluations=int(a["lbfgs_evaluations"]))
+    total = int(a["fire_iterations"])
+    key = "lbfgs_evaluations" if minimiser == "lbfgs" else "fire_steps"
+    return {"fire_steps": 0, "lbfgs_evaluations": 0, key: total}
+
+
 def load_packing(path: str | os.PathLike) -> Packing:
     """Read a packing file; the analysis is recomputed from the stored coordinates."""
     with h5py.File(path, "r") as f:
         a = f.attrs
         config = Configuration(f["positions"][()], f["angles"][()], f["radii"][()],
                                float(a["box_length"]))
-        surface = Surface(n=int(a["n"]), mu=float(a["mu"]), eps=float(a["eps"]))
+        surface = from_attrs(a)
         params = _attrs(a, JamParams)
         fire = _attrs(a, FireParams, "fire_")
         lbfgs = _attrs(a, LbfgsParams, "lbfgs_")
         status, seed = str(a["status"]), int(a["seed"])
-        extra = dict(reason=str(a["reason"]), fire_iterations=int(a["fire_iterations"]),
-                     steps=int(a["steps"]), flips=int(a["flips"]),
+        extra = dict(reason=str(a["reason"]), steps=int(a["steps"]), flips=int(a["flips"]),
                      wall_time=float(a["wall_time"]),
-                     warnings=tuple(w for w in str(a["warnings"]).split("\n") if w))
+                     warnings=tuple(w for w in str(a["warnings"]).split("\n") if w),
+                     **work_counts(a, params.minimiser))
     analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
     return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire,
                    lbfgs=lbfgs, **extra)

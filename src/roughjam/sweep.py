@@ -5,7 +5,8 @@ A sweep file holds
     output  = "results/quick"     # folder of the results store
     samples = 5                   # seeds 0 .. samples - 1 per parameter point
     [[grid]]                      # one or more grids; their points are united
-    n   = [10, 100]               # each of n, mu, eps, N: a value or a list
+    profile = "triangle"          # optional: a surface model (surfaces.PROFILES)
+    n   = [10, 100]               # each of the profile's parameters and N: a value or a list
     mu  = [0.1, 1.0]
     eps = 0.1
     N   = 128
@@ -22,6 +23,7 @@ A jam is finished exactly when its file exists, so a killed sweep restarted with
 the same command runs only what is missing, and the tables are rebuilt from the
 files: nothing is lost or counted twice.  A store whose files were made with other
 protocol parameters (a changed ``[protocol]``) is refused before any jam runs.
+No command-line code here: ``cli.sweep`` parses the arguments and shows progress.
 """
 from __future__ import annotations
 
@@ -30,29 +32,33 @@ import logging
 import math
 import os
 import signal
-import sys
-import tempfile
 import tomllib
+from collections import namedtuple
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Protocol
 
 import h5py
 import numpy as np
 import pandas as pd
 
-from .model import Surface
+from .files import atomic_write
 from .protocol import JamParams
+from .surfaces import PROFILES, Surface, surface_class
 
-GRID_KEYS = {"n", "mu", "eps", "N", "radius_small", "radius_large", "max_f"}
-LIST_KEYS = ("n", "mu", "eps", "N")
-PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - {"N", "radius_small", "radius_large"}
+SIZE_KEYS = ("N", "radius_small", "radius_large")
+PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
 TOP_KEYS = {"output", "samples", "grid", "protocol"}
-POINT_KEYS = ["n", "mu", "eps", "N", "radius_small", "radius_large"]
-COLUMNS = POINT_KEYS + ["seed", "status", "reason", "phi_J", "z_J", "n_m", "n_rattlers",
-                        "n_contacts", "n_mobilised", "pressure", "energy_per_particle",
-                        "max_residual", "fire_iterations", "steps", "flips", "wall_time",
-                        "file"]
+# the surface columns: "profile" and every profile's parameters, in order of first appearance
+SURFACE_KEYS = ["profile"] + list(dict.fromkeys(k for cls in PROFILES.values() for k in cls.FIELDS))
+POINT_KEYS = SURFACE_KEYS + list(SIZE_KEYS)
+COLUMNS = POINT_KEYS + ["minimiser", "seed", "status", "reason", "phi_J", "z_J", "n_m",
+                        "n_rattlers", "n_contacts", "n_mobilised", "pressure",
+                        "energy_per_particle", "max_residual", "fire_steps", "lbfgs_evaluations",
+                        "steps", "flips", "wall_time", "file"]
 OBSERVABLES = ["phi_J", "z_J", "n_m", "n_rattlers", "pressure"]
+Results = namedtuple("Results", "results aggregate")
+Results.__doc__ = "A sweep's tables: one row per jam, and per parameter point."
 
 
 class SweepError(ValueError):
@@ -63,16 +69,14 @@ class SweepError(ValueError):
 class Point:
     """One parameter point: a surface and the protocol's size and radii."""
 
-    n: int
-    mu: float
-    eps: float
+    surface: Surface
     N: int
     radius_small: float
     radius_large: float
 
     @property
     def name(self) -> str:
-        return (f"n{self.n}_mu{self.mu:g}_eps{self.eps:g}_N{self.N}"
+        return (f"{self.surface.name}_N{self.N}"
                 f"_rs{self.radius_small:g}_rl{self.radius_large:g}")
 
 
@@ -84,9 +88,6 @@ class Sweep:
     samples: int
     protocol: dict
     output: Path
-
-    def surface(self, p: Point) -> Surface:
-        return Surface(n=p.n, mu=p.mu, eps=p.eps)
 
     def params(self, p: Point) -> JamParams:
         return JamParams(N=p.N, radius_small=p.radius_small, radius_large=p.radius_large,
@@ -133,41 +134,48 @@ def _number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _values(key, where, v):
+def _values(key, where, v, kind: type):
     vals = v if isinstance(v, list) else [v]
-    integer = key in ("n", "N")
+    integer = kind is int
     ok = all(isinstance(x, int) and not isinstance(x, bool) if integer else _number(x) for x in vals)
     if not vals or not ok:
-        kind = "an integer" if integer else "a number"
-        raise SweepError(f"{where}.{key} must be {kind} or a non-empty list of them (got {v!r})")
+        what = "an integer" if integer else "a number"
+        raise SweepError(f"{where}.{key} must be {what} or a non-empty list of them (got {v!r})")
     return vals
 
 
 def _grid_points(g, where):
-    unknown = set(g) - GRID_KEYS
+    profile = g.get("profile", "triangle")
+    try:
+        cls = surface_class(profile)
+    except ValueError as e:
+        raise SweepError(f"{where}.{e}") from None
+    allowed = {"profile", "max_f", *cls.FIELDS, *SIZE_KEYS}
+    unknown = set(g) - allowed
     if unknown:
-        raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} "
-                         f"(allowed: {', '.join(sorted(GRID_KEYS))})")
-    missing = [k for k in LIST_KEYS if k not in g]
+        raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} for profile {profile!r} "
+                         f"(allowed: {', '.join(sorted(allowed))})")
+    listed = {**cls.FIELDS, "N": int}
+    missing = [k for k in listed if k not in g]
     if missing:
         raise SweepError(f"{where}.{missing[0]} is required")
-    lists = [_values(k, where, g[k]) for k in LIST_KEYS]
-    radii = {}
+    lists = [_values(k, where, g[k], kind) for k, kind in listed.items()]
+    extra = {}
     for k, default in (("radius_small", 0.5), ("radius_large", 0.7), ("max_f", math.inf)):
-        radii[k] = g.get(k, default)
-        if not _number(radii[k]):
-            raise SweepError(f"{where}.{k} must be a number (got {radii[k]!r})")
+        extra[k] = g.get(k, default)
+        if not _number(extra[k]):
+            raise SweepError(f"{where}.{k} must be a number (got {extra[k]!r})")
     points = []
-    for n, mu, eps, N in itertools.product(*lists):
-        p = Point(n, float(mu), float(eps), N, float(radii["radius_small"]),
-                  float(radii["radius_large"]))
+    for values in itertools.product(*lists):
+        *surface_values, N = values
         try:
-            surface = Surface(n=n, mu=mu, eps=eps)
-            JamParams(N=N, radius_small=p.radius_small, radius_large=p.radius_large)
+            surface = cls(**dict(zip(cls.FIELDS, surface_values)))
+            JamParams(N=N, radius_small=extra["radius_small"], radius_large=extra["radius_large"])
         except ValueError as e:
             raise SweepError(f"{where}: {e}") from None
-        if surface.max_f <= radii["max_f"]:
-            points.append(p)
+        if surface.max_f <= extra["max_f"]:
+            points.append(Point(surface, N, float(extra["radius_small"]),
+                                float(extra["radius_large"])))
     return points
 
 
@@ -231,17 +239,22 @@ def run_one(sweep: Sweep, point: Point, seed: int) -> dict:
     from .protocol import jam
     from .storage import save_packing
 
-    packing = jam(sweep.surface(point), sweep.params(point), seed)
+    packing = jam(point.surface, sweep.params(point), seed)
     save_packing(sweep.path(point, seed), packing)
     return packing.summary()
 
 
 def read_row(path: Path, root: Path) -> dict:
-    """One results row from a packing file's attributes."""
+    """One results row from a packing file's attributes (format 0.1 files included)."""
+    from .storage import work_counts
+
     with h5py.File(path, "r") as f:
         a = f.attrs
         row = {k: (a[k].item() if isinstance(a[k], np.generic) else a[k])
                for k in COLUMNS if k in a}
+        row.setdefault("profile", "triangle")
+        row.setdefault("minimiser", "fire")
+        row.update(work_counts(a, row["minimiser"]))
     row["file"] = str(path.relative_to(root))
     return row
 
@@ -257,39 +270,65 @@ def collect(sweep: Sweep) -> pd.DataFrame:
 
 
 def aggregate(table: pd.DataFrame) -> pd.DataFrame:
-    """Mean and standard error over jammed seeds of each parameter point."""
+    """Mean and standard error over jammed seeds of each parameter point.
+
+    A parameter that a point's profile does not have (eps of a sine) is empty.
+    """
     jammed = table[table.status == "jammed"]
-    g = jammed.groupby(POINT_KEYS)[OBSERVABLES]
+    g = jammed.groupby(POINT_KEYS, dropna=False)[OBSERVABLES]
     out = g.mean().add_suffix("_mean").join(g.sem(ddof=1).add_suffix("_sem"))
-    counts = table.groupby(POINT_KEYS).status.agg(
+    counts = table.groupby(POINT_KEYS, dropna=False).status.agg(
         jammed=lambda s: int((s == "jammed").sum()), failed=lambda s: int((s != "jammed").sum()))
     return counts.join(out).reset_index()
 
 
+def load_results(folder: str | os.PathLike) -> Results:
+    """A sweep's tables, ``results.csv`` and ``aggregate.csv``, as DataFrames."""
+    folder = Path(folder)
+    return Results(pd.read_csv(folder / "results.csv"), pd.read_csv(folder / "aggregate.csv"))
+
+
 def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    """Write atomically: a uniquely named temporary file renamed into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            df.to_csv(fh, index=False)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda tmp: df.to_csv(tmp, index=False))
 
 
-def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None) -> dict:
+class Reporter(Protocol):
+    """What ``execute`` tells about its progress (the command line draws a bar)."""
+
+    def start(self, total: int) -> None: ...
+
+    def update(self, counts: dict) -> None: ...
+
+    def error(self, message: str) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class Silent:
+    """A Reporter that says nothing."""
+
+    def start(self, total):
+        pass
+
+    def update(self, counts):
+        pass
+
+    def error(self, message):
+        pass
+
+    def close(self):
+        pass
+
+
+def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None,
+            reporter: Reporter = Silent()) -> dict:
     """Run every pending jam on Dask; return counts of jams done, failed, raised, skipped.
 
     Raises SweepError, before any jam, if the store holds jams made with other protocol
-    parameters (``Sweep.check_store``).
-
-    A jam that raises (a bug, not a failed jam) writes no file, so it runs again
-    on the next invocation.
+    parameters (``Sweep.check_store``).  A jam that raises (a bug, not a failed jam)
+    writes no file, so it runs again on the next invocation; ``reporter.error`` says so.
     """
     from dask.distributed import Client, LocalCluster, as_completed
-    from tqdm import tqdm
 
     sweep.check_store()
     todo = sweep.pending()
@@ -314,20 +353,18 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
     client = Client(scheduler or cluster)
     futures = [client.submit(run_one, sweep, p, s, pure=False, key=f"jam-{p.name}-seed{s}")
                for p, s in todo]
-    bar = tqdm(total=len(todo), unit="jam", file=sys.stderr, disable=None, dynamic_ncols=True)
+    reporter.start(len(todo))
     try:
         for fut in as_completed(futures):
             if fut.status == "error":
                 counts["errors"] += 1
-                bar.write(f"roughjam sweep: {fut.key} raised {fut.exception()!r}", file=sys.stderr)
+                reporter.error(f"{fut.key} raised {fut.exception()!r}")
             else:
                 counts["done" if fut.result()["status"] == "jammed" else "failed"] += 1
             counts["remaining"] -= 1
-            bar.set_postfix(done=counts["done"], failed=counts["failed"] + counts["errors"],
-                            refresh=False)
-            bar.update()
+            reporter.update(counts)
     finally:
-        bar.close()
+        reporter.close()
         # every result has been read or is abandoned: what Dask logs while shutting down
         # (keys it can no longer gather after Ctrl-C) is noise
         log = logging.getLogger("distributed")
@@ -343,36 +380,3 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
             log.setLevel(level)
         collect(sweep)
     return counts
-
-
-def add_parser(sub) -> None:
-    """The ``roughjam sweep`` subcommand."""
-    p = sub.add_parser("sweep", help="run a TOML sweep file on Dask (resumable)")
-    p.add_argument("file", type=Path, help="sweep file (TOML)")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
-                                       "cluster with one worker process per core)")
-    p.add_argument("--workers", type=int, help="worker processes of the local cluster")
-    p.set_defaults(run=run_sweep)
-
-
-def run_sweep(args) -> int:
-    from .cli import UsageError
-
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be an integer >= 1 (got {args.workers})")
-    try:
-        sweep = load_sweep(args.file)
-    except SweepError as e:
-        raise UsageError(f"{args.file}: {e}") from None
-    try:
-        counts = execute(sweep, args.scheduler, args.workers)
-    except SweepError as e:
-        raise UsageError(f"{args.file}: {e}") from None
-    except KeyboardInterrupt:
-        print(f"roughjam sweep: interrupted; finished jams are kept in {sweep.output}, "
-              "run the same command to continue", file=sys.stderr)
-        return 130
-    print(f"roughjam sweep: {counts['done']} jammed, {counts['failed']} failed, "
-          f"{counts['errors']} raised, {counts['skipped']} already done; "
-          f"tables in {sweep.output}")
-    return 0 if counts["errors"] == 0 else 1

@@ -1,0 +1,92 @@
+"""Validators that the parameter dataclasses declare their checks with.
+
+Every check raises ``ValueError("<name> must be <allowed> (got <value>)")``, the one
+message format of the project, and returns the value converted to a plain Python
+``int``, ``float``, ``bool`` or ``str`` (numpy scalars are accepted as numbers).
+A dataclass lists its checks in ``CHECKS = {field: check}`` and calls
+``validate(self)`` from ``__post_init__``.
+"""
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+from typing import Any, Callable
+
+Check = Callable[[str, Any], Any]
+
+
+def fail(name: str, allowed: str, value) -> None:
+    """Raise the project's one-line ValueError for ``name``."""
+    raise ValueError(f"{name} must be {allowed} (got {value!r})")
+
+
+def integer(lo: int | None = None, hi: int | None = None, even: bool = False) -> Check:
+    """An integer in [lo, hi] (optionally even); bools are refused."""
+    allowed = "an even integer" if even else "an integer"
+    if lo is not None and hi is not None:
+        allowed += f" in [{lo}, {hi}]"
+    elif lo is not None:
+        allowed += f" >= {lo}"
+
+    def check(name, v):
+        if isinstance(v, bool) or not isinstance(v, Integral):
+            fail(name, allowed, v)
+        v = int(v)
+        if (lo is not None and v < lo) or (hi is not None and v > hi) or (even and v % 2):
+            fail(name, allowed, v)
+        return v
+    return check
+
+
+def number(lo: float | None = None, hi: float | None = None, lo_open: bool = False,
+           hi_open: bool = False, integral: bool = False) -> Check:
+    """A finite real number in the interval from lo to hi (open ends where asked)."""
+    if lo is not None and hi is not None:
+        allowed = f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+    elif lo is not None:
+        allowed = f"a finite number {'>' if lo_open else '>='} {lo:g}"
+    elif hi is not None:
+        allowed = f"a finite number {'<' if hi_open else '<='} {hi:g}"
+    else:
+        allowed = "a finite number"
+
+    def check(name, v):
+        if isinstance(v, bool) or not isinstance(v, Real):
+            fail(name, allowed, v)
+        v = float(v)
+        if not math.isfinite(v):
+            fail(name, allowed, v)
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            fail(name, allowed, v)
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            fail(name, allowed, v)
+        return v
+    return check
+
+
+def positive_integer() -> Check:
+    return integer(lo=1)
+
+
+def boolean(name, v):
+    """True or false."""
+    if not isinstance(v, bool):
+        fail(name, "true or false", v)
+    return v
+
+
+def choice(*options: str) -> Check:
+    """One of the given strings."""
+    allowed = " or ".join(repr(o) for o in options)
+
+    def check(name, v):
+        if v not in options:
+            fail(name, allowed, v)
+        return v
+    return check
+
+
+def validate(obj) -> None:
+    """Run ``obj.CHECKS`` on the fields of a frozen dataclass, storing the converted values."""
+    for name, check in type(obj).CHECKS.items():
+        object.__setattr__(obj, name, check(name, getattr(obj, name)))

@@ -1,0 +1,33 @@
+"""``roughjam figures``: the paper's Figs. 2-6 from a results folder."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..plots import write_figures
+from .main import UsageError
+
+
+def add_parser(sub):
+    p = sub.add_parser("figures", help="draw the paper's Figs. 2-6 from a results folder")
+    p.add_argument("results", type=Path, metavar="RESULTS_FOLDER",
+                   help="folder with results.csv and the packing files")
+    p.add_argument("-o", "--output", type=Path, metavar="FIGURES_FOLDER",
+                   help="folder for fig2..fig6 .png/.pdf (default RESULTS_FOLDER/figures)")
+    return p
+
+
+def run(args) -> int:
+    """Check the folders, write the figures, print the files and the messages."""
+    results = args.results
+    if not results.is_dir():
+        raise UsageError(f"results folder {results} does not exist")
+    if not (results / "results.csv").is_file():
+        raise UsageError(f"results folder {results} has no results.csv")
+    out = args.output if args.output is not None else results / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--output must be a folder ({out} is a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    files, messages = write_figures(results, out)
+    for line in [str(f) for f in files] + messages:
+        print(line)
+    return 0

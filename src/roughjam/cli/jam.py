@@ -1,0 +1,102 @@
+"""``roughjam jam``: one packing by the paper's protocol."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..surfaces import PROFILES, surface_class
+from .main import UsageError
+from .paths import check_output
+from .progress import JamProgress
+
+
+def add_parser(sub):
+    p = sub.add_parser("jam", help="jam one packing with the paper's protocol")
+    p.add_argument("--N", type=int, default=128, help="number of disks (default 128)")
+    p.add_argument("--profile", default="triangle",
+                   help=f"surface model: {', '.join(PROFILES)} (default triangle)")
+    fields = {}
+    for cls in PROFILES.values():
+        for name, kind in cls.FIELDS.items():
+            fields.setdefault(name, (kind, []))[1].append(cls)
+    for name, (kind, classes) in fields.items():
+        defaults = ", ".join(f"{c.profile} {getattr(c(), name)}" for c in classes)
+        p.add_argument(f"--{name}", type=kind, default=None,
+                       help=f"surface parameter (default: {defaults})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--radius-small", type=float, default=0.5)
+    p.add_argument("--radius-large", type=float, default=0.7)
+    p.add_argument("--dphi", type=float, default=1e-4)
+    p.add_argument("--rattler-threshold", type=int, default=2)
+    p.add_argument("--minimise-fully", action="store_true",
+                   help="run every minimisation to the tolerance, as the paper words it "
+                        "(default: an unjammed one stops once V/N < v_low)")
+    p.add_argument("--minimiser", default="fire",
+                   help="fire (the paper's, default) or lbfgs (L-BFGS, finished by FIRE)")
+    p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    return p
+
+
+def surface_from_args(args):
+    """The surface named by --profile with the parameters given (its defaults otherwise)."""
+    cls = surface_class(args.profile)
+    others = sorted({k for c in PROFILES.values() for k in c.FIELDS} - set(cls.FIELDS))
+    for name in others:
+        if getattr(args, name) is not None:
+            raise UsageError(f"--{name} is not a parameter of profile {cls.profile!r} "
+                             f"(its parameters: {', '.join(cls.FIELDS)})")
+    given = {k: getattr(args, k) for k in cls.FIELDS if getattr(args, k) is not None}
+    return cls(**given)
+
+
+def text_summary(s: dict) -> str:
+    surface = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                       for k, v in s["surface"].items())
+    lines = [f"roughjam jam: N={s['N']} {surface} seed={s['seed']}: {s['status']}"]
+    if s["status"] == "jammed":
+        lines += [f"  phi_J = {s['phi_J']:.6f}   z_J = {s['z_J']:.4f}   n_m = {s['n_m']:.4f}",
+                  f"  rattlers = {s['n_rattlers']}   contacts = {s['n_contacts']}   "
+                  f"mobilised = {s['n_mobilised']}",
+                  f"  V/N = {s['energy_per_particle']:.3e}   pressure = {s['pressure']:.3e}   "
+                  f"max residual = {s['max_residual']:.2e}"]
+    else:
+        lines.append(f"  reason: {s['reason']}")
+    work = f"{s['fire_steps']} FIRE steps"
+    if s["minimiser"] == "lbfgs":
+        work = f"{s['lbfgs_evaluations']} L-BFGS evaluations, " + work
+    lines.append(f"  {s['steps']} steps, {s['flips']} flips, {work}, {s['wall_time']:.2f} s")
+    lines += [f"  warning: {w}" for w in s["warnings"]]
+    if s.get("file"):
+        lines.append(f"  written to {s['file']}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ..fire import FireParams
+    from ..protocol import JamParams, jam
+    from ..storage import save_packing
+
+    check_output(args.output)
+    try:
+        surface = surface_from_args(args)
+        params = JamParams(N=args.N, radius_small=args.radius_small,
+                           radius_large=args.radius_large, dphi=args.dphi,
+                           rattler_threshold=args.rattler_threshold,
+                           stop_below_window=not args.minimise_fully,
+                           minimiser=args.minimiser)
+        if args.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0 (got {args.seed})")
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    progress = JamProgress()
+    try:
+        packing = jam(surface, params, args.seed, FireParams(), progress)
+    finally:
+        progress.close()
+    summary = packing.summary()
+    if args.output is not None:
+        summary["file"] = str(save_packing(args.output, packing))
+    shown = dict(summary, surface=surface.to_attrs())
+    print(json.dumps(summary) if args.json else text_summary(shown))
+    return 0 if packing.jammed else 1

@@ -1,0 +1,293 @@
+"""FIRE 2.0 minimisation over the coordinates (x_i, y_i, s_i = R_i u_i), compiled.
+
+FIRE 2.0 (Guenole et al., Comput. Mater. Sci. 175, 109584 (2020)) with the
+semi-implicit Euler integrator and the half-step back on uphill motion.  The
+translations have unit mass; the angle u_i has the inertia R_i^2, i.e. the arc
+length s_i = R_i u_i moves with unit mass under the force tau_i / R_i.  With
+this choice every coordinate has the same units and, for mu ~ 1, comparable
+stiffness, and FIRE's power F.v and the mixing are those of the arc lengths.
+Converged means max_i |F_i|^2 + (tau_i / R_i)^2 < tol.  The choices behind the
+defaults are in docs/minimisers.md.
+"""
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numba as nb
+import numpy as np
+
+from . import checks, kernels
+from .neighbours import build_pairs, displacement_limit, max_displacement2
+from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, MinimiseResult,
+                     Status)
+from .surfaces import Surface
+from .system import System
+
+FireState = namedtuple("FireState", "dt alpha n_pos iterations npairs energy max_residual scale")
+FireState.__doc__ = "Where a FIRE loop is (all float64; npairs is the pair count)."
+FireConstants = namedtuple("FireConstants", "tol max_iter dt_max dt_min n_delay f_inc f_dec "
+                                            "alpha_start f_alpha inv_inertia floor")
+FireConstants.__doc__ = "FIRE's constants for one surface (float64); inv_inertia = 1 / inertia."
+
+
+@dataclass(frozen=True)
+class FireParams:
+    """Parameters of FIRE 2.0 (defaults tuned for harmonic contacts of unit stiffness).
+
+    Attributes:
+        tol: convergence threshold on max_i |F_i|^2 + (tau_i/R_i)^2.
+        max_iter: step cap of one minimisation.
+        dt_start: first time step, at most the surface's dt_max limit.
+        dt_max: largest time step, divided by sqrt(k / k_0) of the surface
+            (``Surface.stiffness``), the stiffest mode relative to a normal contact.
+        dt_min: smallest time step.
+        n_delay: downhill steps before dt may grow.
+        f_inc, f_dec, alpha_start, f_alpha: the usual FIRE constants.
+        skin: Verlet skin as a fraction of the smallest radius.
+        h_ref: the overlap at which the profile's curvature enters the time step.
+        inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).
+    """
+
+    tol: float = 1e-25
+    max_iter: int = 1_000_000
+    dt_start: float = 0.4
+    dt_max: float = 0.4
+    dt_min: float = 1e-4
+    n_delay: int = 5
+    f_inc: float = 1.1
+    f_dec: float = 0.5
+    alpha_start: float = 0.1
+    f_alpha: float = 0.99
+    skin: float = 0.05
+    h_ref: float = 4e-5
+    inertia: float = 1.0
+
+    CHECKS: ClassVar[dict] = {
+        "tol": checks.number(lo=0.0, lo_open=True), "max_iter": checks.integer(lo=1),
+        "dt_start": checks.number(lo=0.0, lo_open=True),
+        "dt_max": checks.number(lo=0.0, lo_open=True),
+        "dt_min": checks.number(lo=0.0, lo_open=True), "n_delay": checks.integer(lo=1),
+        "f_inc": checks.number(lo=1.0, lo_open=True),
+        "f_dec": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        "alpha_start": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        "f_alpha": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        "skin": checks.number(lo=0.0, lo_open=True), "h_ref": checks.number(lo=0.0, lo_open=True),
+        "inertia": checks.number(lo=0.0, lo_open=True)}
+
+    def __post_init__(self):
+        checks.validate(self)
+        if not self.dt_min <= self.dt_start <= self.dt_max:
+            checks.fail("dt_start", f"in [dt_min, dt_max] = [{self.dt_min:g}, {self.dt_max:g}]",
+                        self.dt_start)
+
+
+@nb.njit(cache=True)
+def _residual_power(force, vel, inv_inertia, u):
+    """One pass over the particles after a force evaluation.
+
+    Returns max_i |F_i|^2 + (tau_i/R_i)^2 (the residual), |F|^2, P = F.v, |v|^2,
+    a.v, |a|^2 and the kinetic energy K = sum_i (v_x^2 + v_y^2 + I v_s^2) / 2, where
+    a = (F_x, F_y, tau_i / (R_i I)) is the acceleration and I = 1/``inv_inertia``;
+    |v|^2, a.v and |a|^2 give |v + dt a|^2 for any dt without another pass.
+    With ``u`` None (frictionless disks) the angles are left out, at compile time.
+    """
+    res = 0.0
+    ff = 0.0
+    P = 0.0
+    vv = 0.0
+    av = 0.0
+    aa = 0.0
+    vs2 = 0.0
+    for i in range(force.shape[0]):
+        fx, fy = force[i, 0], force[i, 1]
+        vx, vy = vel[i, 0], vel[i, 1]
+        fv = fx * vx + fy * vy
+        f2 = fx * fx + fy * fy
+        ff_i, P_i, vv_i, av_i, aa_i = f2, fv, vx * vx + vy * vy, fv, f2
+        if u is not None:
+            ft, vt = force[i, 2], vel[i, 2]
+            ff_i += ft * ft
+            P_i += ft * vt
+            vv_i += vt * vt
+            vs2 += vt * vt
+            av_i += ft * inv_inertia * vt
+            aa_i += (ft * inv_inertia) ** 2
+        res = max(res, ff_i)
+        ff += ff_i
+        P += P_i
+        vv += vv_i
+        av += av_i
+        aa += aa_i
+    K = 0.5 * (vv + (1.0 / inv_inertia - 1.0) * vs2)
+    return res, ff, P, vv, av, aa, K
+
+
+@nb.njit(cache=True)
+def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c):
+    """Run FIRE 2.0 until convergence, the cap, a full pair list or V + K < floor.
+
+    One step: adapt dt and alpha from P = F.v (on P <= 0 step back by dt v / 2 and
+    stop), kick v += dt a, mix v = (1 - alpha) v + alpha |v| F / |F|, drift
+    x += dt v.  Kick and mix are one pass, with |v + dt a|^2 from the sums of
+    ``_residual_power``.
+    The pair list ``nbr`` (``system.Neighbours``) is rebuilt whenever a particle has
+    moved beyond ``neighbours.displacement_limit`` since the build (also before the
+    first step).  ``state`` (``FireState``) is where the loop starts, and the state it
+    stopped in is returned with the status, so a call interrupted by a full list
+    resumes exactly; ``state.scale`` is the pair list's rescaling since its build.
+    ``c`` (``FireConstants``): FIRE also stops (BELOW_FLOOR) once V + K < c.floor, K
+    the kinetic energy (FIRE never raises V + K, up to the integration error).
+    ``vel[:, 2]`` is the arc-length velocity R_i du_i/dt; ``arc`` holds R_i u_i, set from
+    ``u`` here and after every move, for the kernel.  ``u`` and ``arc`` None
+    (frictionless disks) compile a loop over the translations alone (numba prunes the
+    ``is None`` branches), with the angles fixed.  Returns (status code, FireState).
+    """
+    tol, max_iter, dt_max, dt_min = c.tol, c.max_iter, c.dt_max, c.dt_min
+    n_delay, f_inc, f_dec, a0, f_alpha = c.n_delay, c.f_inc, c.f_dec, c.alpha_start, c.f_alpha
+    inv_inertia, floor = c.inv_inertia, c.floor
+    pairs, table, ref, rank = nbr.pairs, nbr.table, nbr.ref, nbr.rank
+    reach, skin, angles = nbr.reach, nbr.skin, nbr.angles
+    dt, alpha, n_pos, it = state.dt, state.alpha, state.n_pos, state.iterations
+    npairs, scale = int(state.npairs), state.scale
+    N = pos.shape[0]
+    if u is not None:
+        for i in range(N):
+            arc[i] = rad[i] * u[i]
+    status = CONVERGED
+    limit = displacement_limit(rad, reach, skin, scale)
+    if limit <= 0.0 or max_displacement2(pos, ref, scale) > limit * limit:
+        npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+        scale, limit = 1.0, 0.5 * skin
+        if npairs > pairs.shape[0]:
+            status = LIST_FULL
+    if status == CONVERGED:
+        V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
+    else:
+        V = math.inf
+    res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
+    limit2 = limit * limit
+    while status == CONVERGED:
+        if not (math.isfinite(V) and math.isfinite(res) and math.isfinite(ff)):
+            status = NOT_FINITE
+            break
+        if res < tol:
+            break
+        if V + K < floor:
+            status = BELOW_FLOOR
+            break
+        if it >= max_iter:
+            status = MAX_ITER
+            break
+        if P > 0.0:
+            n_pos += 1
+            if n_pos > n_delay:
+                dt = min(dt * f_inc, dt_max)
+                alpha *= f_alpha
+        else:
+            n_pos = 0
+            dt = max(dt * f_dec, dt_min)
+            alpha = a0
+            for i in range(N):
+                pos[i, 0] -= 0.5 * dt * vel[i, 0]
+                pos[i, 1] -= 0.5 * dt * vel[i, 1]
+                vel[i, 0] = 0.0
+                vel[i, 1] = 0.0
+                if u is not None:
+                    u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
+                    arc[i] = rad[i] * u[i]
+                    vel[i, 2] = 0.0
+            vv, av = 0.0, 0.0
+        kicked2 = vv + 2.0 * dt * av + dt * dt * aa          # |v + dt a|^2
+        mix = alpha * math.sqrt(max(kicked2, 0.0) / ff) if ff > 0.0 else 0.0
+        keep = 1.0 - alpha
+        cx = keep * dt + mix
+        cu = keep * dt * inv_inertia + mix
+        moved2 = 0.0
+        for i in range(N):
+            vx = keep * vel[i, 0] + cx * force[i, 0]
+            vy = keep * vel[i, 1] + cx * force[i, 1]
+            vel[i, 0], vel[i, 1] = vx, vy
+            pos[i, 0] += dt * vx
+            pos[i, 1] += dt * vy
+            if u is not None:
+                vt = keep * vel[i, 2] + cu * force[i, 2]
+                vel[i, 2] = vt
+                u[i] += dt * vt * inv_rad[i]
+                arc[i] = rad[i] * u[i]
+            d2 = (pos[i, 0] - scale * ref[i, 0]) ** 2 + (pos[i, 1] - scale * ref[i, 1]) ** 2
+            moved2 = max(moved2, d2)
+        it += 1
+        if moved2 > limit2:
+            npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+            scale, limit2 = 1.0, 0.25 * skin * skin
+            if npairs > pairs.shape[0]:
+                status = LIST_FULL
+                break
+        V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
+        res, ff, P, vv, av, aa, K = _residual_power(force, vel, inv_inertia, u)
+    return status, FireState(dt, alpha, n_pos, it, float(npairs), V, res, scale)
+
+
+class Fire:
+    """The FIRE minimiser: ``Fire(params).minimise(system, surface, floor)``."""
+
+    name: ClassVar[str] = "fire"
+
+    def __init__(self, params: FireParams = FireParams()):
+        self.params = params
+
+    def dt_limit(self, surface: Surface, r_min: float) -> float:
+        """dt_max / sqrt(k / k_0), k / k_0 = ``surface.stiffness(h_ref, r_min)``."""
+        if surface.smooth:
+            return self.params.dt_max
+        return self.params.dt_max / math.sqrt(surface.stiffness(self.params.h_ref, r_min))
+
+    def constants(self, surface: Surface, system: System, floor: float) -> FireConstants:
+        p = self.params
+        dt_max = self.dt_limit(surface, float(system.radii.min()))
+        return FireConstants(p.tol, float(p.max_iter), dt_max, min(p.dt_min, dt_max),
+                             float(p.n_delay), p.f_inc, p.f_dec, p.alpha_start, p.f_alpha,
+                             1.0 / p.inertia, floor)
+
+    def minimise(self, system: System, surface: Surface, floor: float = 0.0,
+                 confirm: bool | None = None) -> MinimiseResult:
+        """Minimise V from the system's state, velocities from rest.
+
+        Args:
+            floor: with floor > 0, stop (BELOW_FLOOR, not converged) as soon as
+                V + K < floor, K the kinetic energy: FIRE's mixing keeps |v| and its
+                resets only remove kinetic energy, so V + K never rises (up to the
+                integration error) and the minimum it would reach lies below the floor.
+            confirm: (default: for rough surfaces) confirm a minimum on a freshly built
+                pair list, with wrapped positions and angles straight from atan2, as
+                ``model.evaluate`` sees it; FIRE goes on from there in the rare case that
+                the rounding of the angle series or of the images mattered.
+        """
+        system.prepare(surface)
+        rough = not surface.smooth
+        confirm = rough if confirm is None else confirm
+        c = self.constants(surface, system, floor)
+        params = surface.params
+        state = FireState(min(self.params.dt_start, c.dt_max), self.params.alpha_start, 0.0,
+                          0.0, 0.0, 0.0, 0.0, 1.0)
+        system.vel.fill(0.0)
+        u, arc = (system.u, system.arc) if rough else (None, None)
+
+        def loop():
+            nonlocal state
+            state = state._replace(npairs=float(system.plist.count), scale=system.plist.scale)
+            status, state = fire_loop(system.pos, u, arc, system.radii, system.inv_rad, system.L,
+                                      params, system.neighbours(), system.vel, system.force,
+                                      state, c)
+            return status, int(state.npairs), state.scale
+
+        while True:
+            status = system.run(loop)
+            if status == CONVERGED and confirm and not system.fresh():
+                system.rebuild()
+                continue
+            return MinimiseResult(Status(status), int(state.iterations), 0, float(state.energy),
+                                  float(state.max_residual))

@@ -1,0 +1,67 @@
+"""The contract every surface model implements.
+
+A surface is a frozen dataclass of its parameters.  The pair kernels see it only
+through ``params``, a namedtuple of float64 whose *type* selects the compiled
+profile (``kernels.profile``, the one dispatch); everything else in the package
+(the minimisers, analysis, storage, sweeps, the command line, plots) uses only the
+members below.  ``docs/adding-a-surface.md`` says how to add one.
+"""
+from __future__ import annotations
+
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Surface(Protocol):
+    """A particle surface r(theta) = R (1 + f(theta)) of period pi in theta.
+
+    Class attributes:
+        profile: stable name of the model ("triangle", "sine"), stored in files.
+        FIELDS: the constructor's parameters and their types, in order; sweep files
+            and the command line take exactly these.
+    """
+
+    profile: ClassVar[str]
+    FIELDS: ClassVar[dict[str, type]]
+
+    @property
+    def params(self) -> NamedTuple:
+        """Parameters of the compiled profile; their namedtuple type selects the kernel."""
+
+    @property
+    def max_f(self) -> float:
+        """max |f|: a pair can touch only for r < (R_i + R_j)(1 + max_f)."""
+
+    @property
+    def max_slope(self) -> float:
+        """max |f'|, the effective friction coefficient mu of the profile."""
+
+    @property
+    def smooth(self) -> bool:
+        """True when f = 0: the model is then exactly harmonic disks."""
+
+    @property
+    def label(self) -> str:
+        """A short label for plots and summaries (matplotlib mathtext)."""
+
+    @property
+    def name(self) -> str:
+        """A stable token for file names, distinct for distinct parameters."""
+
+    def f(self, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """f(theta), f'(theta), f''(theta), vectorised (for plots and tests)."""
+
+    def mobilised(self, fp: np.ndarray) -> np.ndarray:
+        """Boolean mask of fully mobilised contacts given f'(omega) per contact."""
+
+    def stiffness(self, h_ref: float, r_min: float) -> float:
+        """Bound on the stiffest contact mode relative to a normal contact, k / k_0.
+
+        Used for FIRE's time step; ``h_ref`` is the overlap at which the profile's
+        curvature is estimated and ``r_min`` the smallest radius.
+        """
+
+    def to_attrs(self) -> dict[str, Any]:
+        """The parameters as file attributes: ``profile`` and every field."""
