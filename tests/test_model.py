@@ -1,15 +1,16 @@
 import numpy as np
 import pytest
 
-from roughjam import Configuration, Surface, contacts, evaluate, smooth_disks
+from roughjam import Configuration, SineSurface, TriangleSurface, contacts, evaluate, smooth_disks
 from roughjam import kernels
 from roughjam.kernels import overlap
 from roughjam.neighbours import R_SUM, PairList
 
-from conftest import random_configuration
+from helpers import random_configuration
 
 SURFACES = [(2, 0.5, 0.25), (10, 1.0, 0.1), (100, 2.0, 0.01), (10000, 1.0, 0.01),
             (10000, 10.0, 0.01), (10000, 0.1, 0.1)]
+SINES = [SineSurface(n=10, mu=1.0), SineSurface(n=100, mu=2.0), SineSurface(n=10000, mu=1.0)]
 
 
 def numerical_gradient(config, surface, step):
@@ -35,7 +36,7 @@ def numerical_gradient(config, surface, step):
 
 @pytest.mark.parametrize("n, mu, eps", SURFACES)
 def test_forces_and_torques_are_minus_the_gradient(n, mu, eps):
-    s = Surface(n=n, mu=mu, eps=eps)
+    s = TriangleSurface(n=n, mu=mu, eps=eps)
     c = random_configuration(N=24, phi=0.85, seed=n)
     e = evaluate(c, s)
     assert e.energy > 0
@@ -45,8 +46,30 @@ def test_forces_and_torques_are_minus_the_gradient(n, mu, eps):
     assert np.linalg.norm(e.torques + gu) <= 1e-6 * np.linalg.norm(e.torques)
 
 
+@pytest.mark.parametrize("s", SINES, ids=str)
+def test_sine_forces_and_torques_are_minus_the_gradient(s):
+    c = random_configuration(N=24, phi=0.85, seed=s.n)
+    e = evaluate(c, s)
+    gx, gu = numerical_gradient(c, s, min(1e-6, 1e-4 / s.n))
+    assert np.linalg.norm(e.forces + gx) <= 1e-6 * np.linalg.norm(e.forces)
+    assert np.linalg.norm(e.torques + gu) <= 1e-6 * np.linalg.norm(e.torques)
+
+
+@pytest.mark.parametrize("s", SINES, ids=str)
+@pytest.mark.parametrize("seed", range(3))
+def test_sine_pairs_are_invariant_under_rolling_and_global_rotation(s, seed):
+    pos, u, rad = two_disks(seed)
+    h0 = pair_h(pos, u, rad, 100.0, s)
+    rolled = u + np.array([0.37 / rad[0], -0.37 / rad[1]])
+    a = 0.81
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    assert pair_h(pos, rolled, rad, 100.0, s) == pytest.approx(h0, abs=1e-13)
+    assert pair_h((pos - 50.0) @ rot.T + 50.0, u + a, rad, 100.0, s) == pytest.approx(h0, abs=1e-11)
+    assert pair_h(pos, u, rad, 100.0, s, 1, 0) == pytest.approx(h0, abs=1e-11)
+
+
 def test_total_force_vanishes(config):
-    e = evaluate(config, Surface(n=10, mu=1.0, eps=0.1))
+    e = evaluate(config, TriangleSurface(n=10, mu=1.0, eps=0.1))
     assert np.allclose(e.forces.sum(axis=0), 0, atol=1e-12)
 
 
@@ -67,7 +90,7 @@ def two_disks(seed):
 @pytest.mark.parametrize("n, mu, eps", SURFACES)
 @pytest.mark.parametrize("seed", range(5))
 def test_rolling_without_slip_leaves_h_unchanged(n, mu, eps, seed):
-    s = Surface(n=n, mu=mu, eps=eps)
+    s = TriangleSurface(n=n, mu=mu, eps=eps)
     pos, u, rad = two_disks(seed)
     d = 0.37
     rolled = u + np.array([d / rad[0], -d / rad[1]])
@@ -78,7 +101,7 @@ def test_rolling_without_slip_leaves_h_unchanged(n, mu, eps, seed):
 @pytest.mark.parametrize("n, mu, eps", SURFACES)
 @pytest.mark.parametrize("seed", range(5))
 def test_global_rotation_leaves_h_unchanged(n, mu, eps, seed):
-    s = Surface(n=n, mu=mu, eps=eps)
+    s = TriangleSurface(n=n, mu=mu, eps=eps)
     pos, u, rad = two_disks(seed)
     a = 0.81
     rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
@@ -89,7 +112,7 @@ def test_global_rotation_leaves_h_unchanged(n, mu, eps, seed):
 
 @pytest.mark.parametrize("n", [2, 10, 10000])
 def test_h_is_symmetric_for_even_n(n):
-    s = Surface(n=n, mu=1.0, eps=0.1)
+    s = TriangleSurface(n=n, mu=1.0, eps=0.1)
     for seed in range(5):
         pos, u, rad = two_disks(seed)
         assert pair_h(pos, u, rad, 100.0, s, 0, 1) == pytest.approx(
@@ -110,7 +133,7 @@ def harmonic_disks(c):
 
 def test_mu_zero_is_exactly_harmonic_disks(config):
     V, F = harmonic_disks(config)
-    for s in (smooth_disks(), Surface(n=10000, mu=0.0, eps=0.01)):
+    for s in (smooth_disks(), TriangleSurface(n=10000, mu=0.0, eps=0.01)):
         e = evaluate(config, s)
         assert e.energy == pytest.approx(V, rel=1e-13)
         assert np.allclose(e.forces, F, atol=1e-13)
@@ -118,7 +141,7 @@ def test_mu_zero_is_exactly_harmonic_disks(config):
 
 
 def test_contact_force_ratio_is_the_papers(config):
-    s = Surface(n=100, mu=1.5, eps=0.1)
+    s = TriangleSurface(n=100, mu=1.5, eps=0.1)
     ct = contacts(config, s)
     assert len(ct) > 10 and np.all(ct.f_n > 0) and np.all(ct.h < 0)
     d = config.positions[ct.j] - config.positions[ct.i]
@@ -132,7 +155,7 @@ def test_contact_force_ratio_is_the_papers(config):
 
 def test_contact_forces_balance_the_total_force(config):
     """The forces on each particle are the sums of its contact forces."""
-    s = Surface(n=10, mu=1.0, eps=0.1)
+    s = TriangleSurface(n=10, mu=1.0, eps=0.1)
     ct, e = contacts(config, s), evaluate(config, s)
     d = config.positions[ct.j] - config.positions[ct.i]
     d -= config.box_length * np.round(d / config.box_length)
@@ -174,7 +197,7 @@ def test_box_too_small_for_minimum_image_rejected():
 @pytest.mark.parametrize("turn", [0.01, 0.3, 1.9], ids=["series", "atan2", "reversed"])
 def test_stale_pair_table_gives_the_fresh_forces(turn):
     """Between list builds the kernel turns theta by the series or, beyond T_MAX, atan2."""
-    s = Surface(n=100, mu=0.5, eps=0.1)
+    s = TriangleSurface(n=100, mu=0.5, eps=0.1)
     rad, L, u = np.array([0.5, 0.7]), 10.0, np.array([0.3, -0.2])
     pos = np.array([[5.0, 5.0], [6.19, 5.0]])
     plist = PairList(2, 1 + s.max_f, 0.1)
@@ -192,7 +215,7 @@ def test_stale_pair_table_gives_the_fresh_forces(turn):
 
 
 def test_stale_pair_table_after_small_moves_matches_a_fresh_one(config):
-    s = Surface(n=10000, mu=1.0, eps=0.01)
+    s = TriangleSurface(n=10000, mu=1.0, eps=0.01)
     skin = 0.1
     plist = PairList(config.N, 1 + s.max_f, skin)
     pos = config.positions.copy()

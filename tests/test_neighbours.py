@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from roughjam import Surface, contacts
+from roughjam import TriangleSurface, contacts
 from roughjam.neighbours import PairList, brute_force_pairs
 
-from conftest import random_configuration
+from helpers import random_configuration
 
 
 def listed_within_reach(c, reach, skin):
@@ -36,7 +36,7 @@ def test_pair_list_equals_brute_force(N, phi, max_f, skin):
 
 
 def test_rough_pairs_beyond_reference_contact_are_found():
-    s = Surface(n=2, mu=1.0, eps=0.1)   # max f ~ 0.63: asperities reach far
+    s = TriangleSurface(n=2, mu=1.0, eps=0.1)   # max f ~ 0.63: asperities reach far
     c = random_configuration(N=64, phi=0.5, seed=3)
     ct = contacts(c, s)
     d = c.positions[ct.j] - c.positions[ct.i]
@@ -51,14 +51,15 @@ def test_rough_pairs_beyond_reference_contact_are_found():
 
 def test_pair_list_kept_through_rescalings_stays_complete():
     """set_box keeps the list; FIRE rebuilds it once rescaling and moves use up the skin."""
-    from roughjam import Workspace, smooth_disks
+    from roughjam import Fire, FireParams, System, smooth_disks
 
-    ws = Workspace(random_configuration(N=64, phi=0.7, seed=3), smooth_disks())
-    ws.minimise()
+    ws = System(random_configuration(N=64, phi=0.7, seed=3), smooth_disks(), FireParams().skin)
+    fire = Fire()
+    fire.minimise(ws, smooth_disks())
     kept = 0
     for factor in [1 - 2e-4] * 20 + [1 + 3e-4] * 5 + [0.95]:
         ws.set_box(ws.L * factor)
-        ws.minimise()
+        fire.minimise(ws, smooth_disks())
         kept += ws.plist.scale != 1.0
         have = {tuple(sorted(p)) for p in ws.plist.pairs[:ws.plist.count]}
         want = {tuple(sorted(p)) for p in brute_force_pairs(ws.pos, ws.radii, ws.L, ws.reach)}
@@ -69,11 +70,11 @@ def test_pair_list_kept_through_rescalings_stays_complete():
 def test_pair_table_holds_up_to_the_displacement_limit_after_a_compression():
     """Moves just inside displacement_limit after a 1% compression: the kept table still
     gives evaluate()'s energy and forces."""
-    from roughjam import Configuration, Workspace, evaluate, kernels, smooth_disks
+    from roughjam import Configuration, Fire, FireParams, System, evaluate, kernels, smooth_disks
     from roughjam.neighbours import displacement_limit
 
-    ws = Workspace(random_configuration(N=64, phi=0.8, seed=4), smooth_disks())
-    ws.minimise()
+    ws = System(random_configuration(N=64, phi=0.8, seed=4), smooth_disks(), FireParams().skin)
+    Fire().minimise(ws, smooth_disks())
     ws.set_box(0.99 * ws.L)
     limit = displacement_limit(ws.radii, ws.reach, ws.skin, ws.plist.scale)
     assert 0 < limit < 0.5 * ws.skin

@@ -1,14 +1,13 @@
 """Figures from a results folder built from real (tiny) jams."""
-import argparse
 import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from roughjam import Surface
-from roughjam.cli import UsageError
-from roughjam.plots import (add_parser, force_ratios, load_results, make_figures, point_means,
+from roughjam import SineSurface, TriangleSurface
+from roughjam.cli import main
+from roughjam.plots import (figure3, force_ratios, jammed_rows, make_figures, point_means,
                             write_figures)
 from roughjam.protocol import JamParams, jam
 from roughjam.storage import save_packing
@@ -27,7 +26,7 @@ def sweep(tmp_path_factory):
     rows, packings = [], {}
     for n, mu, eps, seeds in POINTS:
         for seed in seeds:
-            p = jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=16), seed)
+            p = jam(TriangleSurface(n=n, mu=mu, eps=eps), JamParams(N=16), seed)
             assert p.jammed, p.reason
             name = f"packings/n{n}_mu{mu:g}_eps{eps:g}_N16_seed{seed}.h5"
             save_packing(root / name, p)
@@ -115,7 +114,7 @@ def test_missing_packing_files_are_reported_not_fatal(sweep, tmp_path):
 
 def test_failed_rows_are_left_out_and_means_are_over_seeds(sweep):
     root, table, _ = sweep
-    jammed = load_results(root)
+    jammed = jammed_rows(root)
     assert len(jammed) == len(table) - 1 and (jammed["status"] == "jammed").all()
     m = point_means(jammed, ["n", "eps", "mu"]).set_index(["n", "eps", "mu"])
     z = jammed[(jammed.n == 10000) & (jammed.eps == 0.1) & (jammed.mu == 1.0)]["z_J"]
@@ -132,15 +131,28 @@ def test_force_ratios_match_the_analysis(sweep):
 
 
 def test_cli_figures(sweep, tmp_path, capsys):
-    parser = argparse.ArgumentParser()
-    add_parser(parser.add_subparsers(dest="command"))
     out = tmp_path / "new" / "figs"
-    args = parser.parse_args(["figures", str(sweep[0]), "-o", str(out)])
-    assert args.run(args) == 0
+    assert main(["figures", str(sweep[0]), "-o", str(out)]) == 0
     printed = capsys.readouterr().out.split()
     assert printed == [str(out / f"{n}.{e}") for n in FIGURES for e in ("png", "pdf")]
-    with pytest.raises(UsageError, match="nowhere"):
-        args.run(parser.parse_args(["figures", str(tmp_path / "nowhere")]))
-    with pytest.raises(UsageError, match="results.csv") as e:
-        args.run(parser.parse_args(["figures", str(tmp_path)]))
-    assert str(tmp_path) in str(e.value) and "\n" not in str(e.value)
+    assert main(["figures", str(tmp_path / "nowhere")]) == 2
+    assert "nowhere" in capsys.readouterr().err
+    assert main(["figures", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(tmp_path) in err[0] and "results.csv" in err[0]
+
+
+def test_sine_points_get_curves_of_their_own_in_fig3(sweep):
+    _, table, _ = sweep
+    p = jam(SineSurface(n=100, mu=1.0), JamParams(N=16), 0)
+    rows = pd.concat([table.assign(profile="triangle"), pd.DataFrame([dict(p.summary())])])
+    fig, _ = figure3(rows[rows.status == "jammed"])
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "sine, $n = 100$" in labels and "$n = 10$" in labels and "$n = 10000$" in labels
+
+
+def test_a_results_table_without_a_profile_column_is_read_as_triangles(sweep, tmp_path):
+    table = sweep[1].drop(columns=["profile"])
+    table.to_csv(tmp_path / "results.csv", index=False)
+    rows = jammed_rows(tmp_path)
+    assert len(rows) == len(table) - 1 and (rows.profile == "triangle").all()

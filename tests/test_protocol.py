@@ -6,11 +6,11 @@ import sys
 import numpy as np
 import pytest
 
-from roughjam import FireParams, Surface, evaluate, smooth_disks
+from roughjam import FireParams, SineSurface, TriangleSurface, evaluate, smooth_disks
 from roughjam.analysis import analyse, equilibrium_matrix, find_rattlers
 from roughjam.protocol import JamParams, jam
 
-from conftest import random_configuration
+from helpers import random_configuration
 
 
 @pytest.fixture(scope="module", params=["fire", "lbfgs"])
@@ -43,7 +43,7 @@ def test_frictionless_phi_J_in_known_range(frictionless):
 def test_jam_is_deterministic():
     a, b = (jam(smooth_disks(), JamParams(N=32), seed=7) for _ in range(2))
     assert np.array_equal(a.config.positions, b.config.positions)
-    assert a.fire_iterations == b.fire_iterations
+    assert a.fire_steps == b.fire_steps
 
 
 def test_different_seeds_give_different_packings():
@@ -59,7 +59,7 @@ ROUGH = [(10, 0.5, 0.1), (10, 1.0, 0.01), (10000, 0.5, 0.1), (10000, 2.0, 0.1),
                 ids=lambda p: "n=%s mu=%s eps=%s %s" % p)
 def rough(request):
     n, mu, eps, minimiser = request.param
-    return jam(Surface(n=n, mu=mu, eps=eps), JamParams(N=32, minimiser=minimiser), seed=1)
+    return jam(TriangleSurface(n=n, mu=mu, eps=eps), JamParams(N=32, minimiser=minimiser), seed=1)
 
 
 def test_rough_packing_is_in_the_window_and_at_force_balance(rough):
@@ -87,7 +87,7 @@ def test_rough_packing_obeys_counting_bounds(rough):
     assert floppy >= 0
     assert 2 * m.n_contacts - m.n_mobilised + floppy >= 3 * n_prime - 1
     assert m.z_J <= 6.0
-    if rough.surface.eps == 0.25:
+    if rough.surface.to_attrs().get("eps") == 0.25:
         assert m.n_m == 0.0
 
 
@@ -95,14 +95,14 @@ def test_papers_counting_bound_holds_on_average():
     """z_J >= 3 + n_m (paper) over an ensemble, where a packing with floppy modes is rare."""
     slack = []
     for seed in range(6):
-        p = jam(Surface(n=10000, mu=0.5, eps=0.1), JamParams(N=32), seed=seed)
+        p = jam(TriangleSurface(n=10000, mu=0.5, eps=0.1), JamParams(N=32), seed=seed)
         m = p.analysis.measurements
         slack.append(2 * m.n_contacts - m.n_mobilised - 3 * (32 - m.n_rattlers) + 1)
     assert np.mean(slack) >= 0.0
 
 
 def test_equilibrium_matrix_gives_the_forces_of_the_contacts():
-    for surface in (Surface(n=10000, mu=0.5, eps=0.1), smooth_disks()):
+    for surface in (TriangleSurface(n=10000, mu=0.5, eps=0.1), smooth_disks()):
         c = random_configuration(N=24, phi=0.9, seed=3)
         a = analyse(c, surface, rattler_threshold=0)
         A, f = equilibrium_matrix(c, surface, a)
@@ -116,20 +116,20 @@ def test_equilibrium_matrix_gives_the_forces_of_the_contacts():
 
 def test_failed_jam_is_reported_not_a_packing():
     p = jam(smooth_disks(), JamParams(N=32), seed=0, fire=FireParams(max_iter=3))
-    assert p.status == "failed" and "FIRE" in p.reason and p.analysis is None
+    assert p.status == "failed" and "fire iteration cap" in p.reason and p.analysis is None
     p = jam(smooth_disks(), JamParams(N=32, max_steps=10), seed=0)
     assert p.status == "failed" and "max_steps" in p.reason
 
 
 def test_roughness_beyond_model_range_warns():
-    p = jam(Surface(n=10, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1), seed=0)
+    p = jam(TriangleSurface(n=10, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1), seed=0)
     assert any("roughness amplitude" in w for w in p.warnings)
-    assert not jam(Surface(n=10000, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1)).warnings
+    assert not jam(TriangleSurface(n=10000, mu=2.0, eps=0.1), JamParams(N=16, max_steps=1)).warnings
 
 
 def test_lbfgs_beyond_mu_1_warns_that_phi_J_differs_from_fire():
     def warnings(mu, minimiser):
-        p = jam(Surface(n=10000, mu=mu, eps=0.1), JamParams(N=16, max_steps=1, minimiser=minimiser))
+        p = jam(TriangleSurface(n=10000, mu=mu, eps=0.1), JamParams(N=16, max_steps=1, minimiser=minimiser))
         return p.warnings
 
     assert any("phi_J" in w and "lbfgs" in w for w in warnings(2.0, "lbfgs"))
@@ -137,8 +137,26 @@ def test_lbfgs_beyond_mu_1_warns_that_phi_J_differs_from_fire():
     assert not warnings(2.0, "fire")
 
 
+@pytest.mark.parametrize("minimiser", ["fire", "lbfgs"])
+def test_a_sine_packing_is_at_force_balance_with_no_mobilised_contact(minimiser):
+    """The sine profile has no linear piece: n_m = 0, so the counting bound is z_J >= 3."""
+    p = jam(SineSurface(n=100, mu=1.0), JamParams(N=32, minimiser=minimiser), seed=2)
+    assert p.jammed, p.reason
+    m = p.analysis.measurements
+    assert m.n_mobilised == 0 and m.max_residual < p.fire.tol
+    assert 2 * m.n_contacts + floppy_modes(p) >= 3 * (32 - m.n_rattlers) - 1
+    assert 3.0 - 1e-9 <= m.z_J + 2 * floppy_modes(p) / (32 - m.n_rattlers) and m.z_J < 4.0
+
+
+def test_a_jam_reports_fire_steps_and_lbfgs_evaluations_apart():
+    fire = jam(smooth_disks(), JamParams(N=16), seed=1)
+    lbfgs = jam(smooth_disks(), JamParams(N=16, minimiser="lbfgs"), seed=1)
+    assert fire.fire_steps > 0 and fire.lbfgs_evaluations == 0
+    assert lbfgs.lbfgs_evaluations > 0 and lbfgs.fire_steps > 0
+
+
 def test_too_small_box_fails_cleanly():
-    p = jam(Surface(n=10, mu=2.0, eps=0.1), JamParams(N=8), seed=0)
+    p = jam(TriangleSurface(n=10, mu=2.0, eps=0.1), JamParams(N=8), seed=0)
     assert p.status == "failed" and "too small" in p.reason
 
 
@@ -161,7 +179,7 @@ def test_invalid_protocol_parameters_rejected(kw):
 PLAIN_FIRE = FireParams(dt_start=0.1, h_ref=1e-300)   # no warm dt, no corner bound on dt
 
 
-@pytest.mark.parametrize("surface, N", [(smooth_disks(), 32), (Surface(n=10000, mu=1.0, eps=0.01), 16)],
+@pytest.mark.parametrize("surface, N", [(smooth_disks(), 32), (TriangleSurface(n=10000, mu=1.0, eps=0.01), 16)],
                          ids=["frictionless", "n=1e4 mu=1 eps=0.01"])
 def test_speed_ups_keep_the_physics(surface, N):
     """The defaults (full first step, corner-curvature dt bound, unjammed minimisations
@@ -175,7 +193,7 @@ def test_speed_ups_keep_the_physics(surface, N):
         assert all(p.jammed for p in ps)
         ms = [p.analysis.measurements for p in ps]
         runs[name] = {q: np.array([getattr(m, q) for m in ms]) for q in ("phi_J", "z_J", "n_m")}
-        iterations[name] = sum(p.fire_iterations for p in ps)
+        iterations[name] = sum(p.fire_steps + p.lbfgs_evaluations for p in ps)
     assert iterations["fast"] < iterations["plain"]
     for variant in ("fast", "lbfgs"):
         for q in ("phi_J", "z_J", "n_m"):
@@ -189,9 +207,9 @@ import hashlib
 import roughjam as rj
 from roughjam.protocol import JamParams, jam
 for minimiser in ("fire", "lbfgs"):
-    for surface in (rj.smooth_disks(), rj.Surface(n=10000, mu=1.0, eps=0.1)):
+    for surface in (rj.smooth_disks(), rj.TriangleSurface(n=10000, mu=1.0, eps=0.1)):
         p = jam(surface, JamParams(N=32, minimiser=minimiser), 3)
-        print(p.fire_iterations, hashlib.sha256(p.config.positions.tobytes()).hexdigest())
+        print(p.fire_steps, p.lbfgs_evaluations, hashlib.sha256(p.config.positions.tobytes()).hexdigest())
 """
 
 

@@ -67,9 +67,9 @@ def test_sweep_on_a_real_dask_scheduler_matches_direct_jams(tmp_path):
     table = pd.read_csv(tmp_path / "out" / "results.csv")
     assert len(table) == 4 and set(table.seed) == {0, 1}
     for _, row in table.iterrows():
-        point = next(p for p in sweep.points if p.mu == row.mu)
-        direct = jam(sweep.surface(point), sweep.params(point), int(row.seed)).summary()
-        for key in ("status", "phi_J", "z_J", "n_m", "n_rattlers", "pressure", "fire_iterations"):
+        point = next(p for p in sweep.points if p.surface.mu == row.mu)
+        direct = jam(point.surface, sweep.params(point), int(row.seed)).summary()
+        for key in ("status", "phi_J", "z_J", "n_m", "n_rattlers", "pressure", "fire_steps"):
             assert row[key] == direct[key], key
     agg = pd.read_csv(tmp_path / "out" / "aggregate.csv")
     assert len(agg) == 2 and (agg.jammed == 2).all()
@@ -117,6 +117,8 @@ def test_added_points_run_alone(tmp_path):
 BAD = [
     ("bogus = 1\n" + TINY, "unknown key bogus"),
     (TINY + "foo = 2\n", "unknown key grid[0].foo"),
+    (TINY + 'profile = "square"\n', "grid[0].profile must be one of 'triangle', 'sine'"),
+    (TINY + 'profile = "sine"\n', "unknown key grid[0].eps for profile 'sine'"),
     (TINY.replace("mu = [0.0, 0.5]", 'mu = "high"'), "grid[0].mu must be a number"),
     (TINY.replace("n = [10000]", "n = [11]"), "n must be an even integer"),
     (TINY.replace("mu = [0.0, 0.5]", "mu = [-0.5]"), "mu must be"),
@@ -159,7 +161,8 @@ N = 16
 max_f = 0.1
 """
     s = load_sweep(write(tmp_path, text))
-    assert [(p.n, p.mu) for p in s.points] == [(10000, 0.0), (10000, 0.5), (10, 0.5)]
+    assert [(p.surface.n, p.surface.mu) for p in s.points] == [(10000, 0.0), (10000, 0.5),
+                                                               (10, 0.5)]
     with pytest.raises(SweepError):
         load_sweep(write(tmp_path, "samples = 1\n[[grid]]\nn = 2\n"))
 
@@ -209,3 +212,36 @@ def test_an_unreadable_packing_file_in_the_store_is_one_line(tmp_path):
     r = roughjam("sweep", f, "--workers", "1", timeout=600)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "is not a readable packing file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+SINE = """
+output = "{out}"
+samples = 1
+[[grid]]
+n = 10000
+mu = 0.5
+eps = 0.1
+N = 16
+[[grid]]
+profile = "sine"
+n = [100]
+mu = [0.5, 1.0]
+N = 16
+"""
+
+
+def test_a_sweep_mixes_profiles_in_one_store(tmp_path):
+    import roughjam as rj
+
+    f = write(tmp_path, SINE.format(out=tmp_path / "out"))
+    sweep = load_sweep(f)
+    assert [p.surface.profile for p in sweep.points] == ["triangle", "sine", "sine"]
+    assert len({sweep.path(p, 0) for p in sweep.points}) == 3
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 0, r.stderr
+    results, agg = rj.load_results(tmp_path / "out")
+    assert sorted(results.profile) == ["sine", "sine", "triangle"]
+    assert results[results.profile == "sine"].eps.isna().all()
+    assert (results[results.profile == "sine"].n_mobilised == 0).all()
+    assert len(agg) == 3 and (agg.jammed == 1).all()
+    assert set(results.minimiser) == {"fire"} and (results.fire_steps > 0).all()

@@ -45,7 +45,10 @@ class FireParams:
             (``Surface.stiffness``), the stiffest mode relative to a normal contact.
         dt_min: smallest time step.
         n_delay: downhill steps before dt may grow.
-        f_inc, f_dec, alpha_start, f_alpha: the usual FIRE constants.
+        f_inc: factor by which dt grows.
+        f_dec: factor by which dt shrinks on uphill motion.
+        alpha_start: mixing parameter alpha at the start and after every reset.
+        f_alpha: factor by which alpha shrinks.
         skin: Verlet skin as a fraction of the smallest radius.
         h_ref: the overlap at which the profile's curvature enters the time step.
         inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).

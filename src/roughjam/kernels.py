@@ -150,8 +150,8 @@ def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
     evaluated with h = min(r - R, 0), and a pair apart (r >= R exactly) adds exactly
     +-0.  The branch on contact is often mispredicted, and once the pair loop's data
     (32 bytes a pair) no longer fits a core's L2 cache each misprediction also stalls
-    the loads of the next pairs: the branch-free loop is about 9 % slower per pair
-    at N = 1024 and 30 % faster at N = 16384 (``benchmarks/bench_engine.py``).
+    the loads of the next pairs, so the branch-free loop pays off only for long lists
+    (from ``BRANCH_FREE_PAIRS`` on; the measurements are in docs/minimisers.md).
     """
     for i in range(force.shape[0]):
         force[i, 0] = 0.0

@@ -26,10 +26,11 @@ def _frozen(a) -> np.ndarray:
 class Configuration:
     """N disks in a periodic square box.
 
-    positions  -- (N, 2) centres x_i
-    angles     -- (N,) orientations u_i (radians, never wrapped)
-    radii      -- (N,) radii R_i > 0
-    box_length -- side L > 0 of the periodic box
+    Attributes:
+        positions: (N, 2) centres x_i.
+        angles: (N,) orientations u_i (radians, never wrapped).
+        radii: (N,) radii R_i > 0.
+        box_length: side L > 0 of the periodic box.
     """
 
     positions: np.ndarray

@@ -34,24 +34,26 @@ LBFGS_MU_LIMIT = 1.0
 class JamParams:
     """Protocol parameters (defaults: the paper's).
 
-    N                 -- number of disks, >= 2; half small, half large (large ones first
-                         rounding down)
-    radius_small, radius_large -- R_S and R_L
-    phi_start         -- packing fraction of the random start; the start is relaxed
-                         as frictionless disks (mu = 0) before the rough surface acts
-    dphi              -- first compression step
-    v_low, v_high     -- the target window for V/N
-    dphi_min          -- the jam fails when |dphi| falls below this
-    max_steps         -- the jam fails after this many compression/decompression steps
-    rattler_threshold -- particles with fewer contacts are rattlers (2; 3 is usual at mu = 0)
-    stop_below_window -- stop a minimisation as soon as (V + K)/N < v_low, K FIRE's
-                         kinetic energy: its verdict (below the window) is then known,
-                         since FIRE never raises V + K.  The next step starts from that
-                         state.  False runs every minimisation to FIRE's tolerance, as the
-                         paper words it; the jammed packing is fully minimised either way
-    minimiser         -- "fire" (the paper's) or "lbfgs": L-BFGS, handing over to FIRE
-                         when it stalls (``lbfgs.Lbfgs``); the same tolerance and the
-                         same verdicts, other trajectories
+    Attributes:
+        N: number of disks, >= 2: N // 2 small ones, the rest large.
+        radius_small: R_S.
+        radius_large: R_L.
+        phi_start: packing fraction of the random start; the start is relaxed
+            as frictionless disks (mu = 0) before the rough surface acts.
+        dphi: first compression step.
+        v_low: lower end of the target window for V/N.
+        v_high: upper end of the target window for V/N.
+        dphi_min: the jam fails when |dphi| falls below this.
+        max_steps: the jam fails after this many compression/decompression steps.
+        rattler_threshold: particles with fewer contacts are rattlers (2; 3 is usual at mu = 0).
+        stop_below_window: stop a minimisation as soon as (V + K)/N < v_low, K FIRE's
+            kinetic energy: its verdict (below the window) is then known,
+            since FIRE never raises V + K.  The next step starts from that
+            state.  False runs every minimisation to FIRE's tolerance, as the
+            paper words it; the jammed packing is fully minimised either way.
+        minimiser: "fire" (the paper's) or "lbfgs": L-BFGS, handing over to FIRE
+            when it stalls (``lbfgs.Lbfgs``); the same tolerance and the
+            same verdicts, other trajectories.
     """
 
     N: int = 128
@@ -100,7 +102,8 @@ class Packing:
     Attributes:
         status: "jammed" or "failed"; ``reason`` says why a jam failed.
         analysis: the measurements (None for a failed jam).
-        fire_steps, lbfgs_evaluations: the work of all its minimisations.
+        fire_steps: FIRE steps of all its minimisations.
+        lbfgs_evaluations: L-BFGS force evaluations of all its minimisations.
         warnings: caveats (such as a roughness amplitude beyond the model's
             perturbative range).
     """
@@ -173,7 +176,9 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     Args:
         surface: the surface model.
         params: the protocol; every minimisation uses ``params.minimiser``.
-        fire, lbfgs: the minimisers' parameters (``lbfgs`` only for "lbfgs").
+        fire: FIRE's parameters (with "lbfgs" too: the tolerance, the skin and the FIRE
+            that L-BFGS hands over to).
+        lbfgs: L-BFGS's parameters (used only with ``params.minimiser`` "lbfgs").
         progress: called after every step with a dict (phi, energy_per_particle, dphi,
             flips, steps, iterations).
         observer: called as ``observer(event, config, info)`` with event "start" (the

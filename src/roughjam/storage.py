@@ -1,13 +1,13 @@
 """One self-describing HDF5 file per packing, written atomically.
 
-Layout (float64 throughout; docs/file-format.md):
+Layout (docs/file-format.md; float64 unless marked):
   /positions (N, 2), /angles (N,), /radii (N,), /rattler (N,) bool
-  /contacts/{i, j, h, omega, f_n, f_t, mobilised}
+  /contacts/{i, j (int64), h, omega, f_n, f_t, mobilised (bool)}
   root attributes: box_length, the surface (``Surface.to_attrs``: profile and its
   parameters), max_f, seed, N, status, reason, warnings, roughjam_version,
   fire_steps, lbfgs_evaluations, steps, flips, wall_time, every JamParams field
-  (N, dphi, minimiser, ...), every FireParams field as fire_<name>, every
-  LbfgsParams field as lbfgs_<name>, and every measurement (phi_J, z_J, n_m,
+  (N, dphi, minimiser, ...), every FireParams field as ``fire_<name>``, every
+  LbfgsParams field as ``lbfgs_<name>``, and every measurement (phi_J, z_J, n_m,
   n_rattlers, ...) of a jammed packing.
 
 Files of format 0.1 (no ``profile``, a single ``fire_iterations`` count) load too.

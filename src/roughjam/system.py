@@ -42,9 +42,15 @@ class System:
         skin: Verlet skin as a fraction of the smallest radius.
 
     Attributes:
-        pos (N, 2), u (N,), radii (N,), arc (N,) = R_i u_i, vel (N, 3), force (N, 3):
-            the state in cell order (``order``); force holds (F_x, F_y, tau_i / R_i).
-        L: box side.  plist: the ``PairList``.
+        order: the permutation from input order to cell order.
+        pos: (N, 2) centres, in cell order (as are the arrays below).
+        u: (N,) angles.
+        radii: (N,) radii.
+        arc: (N,) arc lengths R_i u_i.
+        vel: (N, 3) velocities of (x_i, y_i, s_i).
+        force: (N, 3) generalised forces (F_x, F_y, tau_i / R_i).
+        L: box side.
+        plist: the ``PairList``.
     """
 
     def __init__(self, config: Configuration, surface: Surface, skin: float):

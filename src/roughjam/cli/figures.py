@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..plots import write_figures
-from .main import UsageError
+from .usage import UsageError
 
 
 def add_parser(sub):

@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 from ..surfaces import PROFILES, surface_class
-from .main import UsageError
+from .usage import UsageError
 from .paths import check_output
 from .progress import JamProgress
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .main import UsageError
+from .usage import UsageError
 
 
 def check_output(path: Path | None, flag: str = "--output") -> None:

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from ..sweep import SweepError, execute, load_sweep
-from .main import UsageError
+from .usage import UsageError
 from .progress import SweepBar
 
 

@@ -17,7 +17,7 @@ import numpy as np
 class Surface(Protocol):
     """A particle surface r(theta) = R (1 + f(theta)) of period pi in theta.
 
-    Class attributes:
+    Attributes:
         profile: stable name of the model ("triangle", "sine"), stored in files.
         FIELDS: the constructor's parameters and their types, in order; sweep files
             and the command line take exactly these.

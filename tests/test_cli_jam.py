@@ -1,58 +1,12 @@
+"""``roughjam jam`` on the command line."""
 import json
 import subprocess
 import sys
 
-import h5py
-import numpy as np
 import pytest
 
-from roughjam import LbfgsParams, Surface
 from roughjam.cli import main
-from roughjam.protocol import JamParams, jam
-from roughjam.storage import load_packing, save_packing, stored_measurements
-
-
-@pytest.fixture(scope="module")
-def packing():
-    return jam(Surface(n=100, mu=0.5, eps=0.1), JamParams(N=16), seed=3)
-
-
-def test_save_load_reevaluate_gives_identical_measurements(packing, tmp_path):
-    path = save_packing(tmp_path / "p.h5", packing)
-    loaded = load_packing(path)
-    assert loaded.analysis.measurements == packing.analysis.measurements
-    assert stored_measurements(path) == packing.analysis.measurements
-    assert np.array_equal(loaded.config.positions, packing.config.positions)
-    assert np.array_equal(loaded.analysis.rattler, packing.analysis.rattler)
-    assert loaded.params == packing.params and loaded.surface == packing.surface
-    assert loaded.fire == packing.fire and loaded.seed == 3 and loaded.status == "jammed"
-    assert loaded.lbfgs == packing.lbfgs
-
-
-def test_file_is_self_describing_float64(packing, tmp_path):
-    path = save_packing(tmp_path / "p.h5", packing)
-    with h5py.File(path) as f:
-        for name in ("positions", "angles", "radii", "contacts/f_n", "contacts/f_t"):
-            assert f[name].dtype == np.float64
-        assert f["rattler"].dtype == bool and f["contacts/mobilised"].dtype == bool
-        for key in ("box_length", "n", "mu", "eps", "seed", "N", "status", "dphi",
-                    "roughjam_version", "phi_J", "z_J", "n_m", "n_rattlers",
-                    "energy_per_particle", "max_residual", "pressure"):
-            assert key in f.attrs
-    assert not list(tmp_path.glob("*.part"))
-
-
-def test_interrupted_write_leaves_no_file(packing, tmp_path, monkeypatch):
-    import roughjam.storage as st
-
-    def boom(f, p):
-        f.create_dataset("positions", data=p.config.positions)
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(st, "_write", boom)
-    with pytest.raises(KeyboardInterrupt):
-        save_packing(tmp_path / "p.h5", packing)
-    assert list(tmp_path.iterdir()) == []
+from roughjam.storage import load_packing
 
 
 def test_cli_jam_json_and_file(tmp_path, capsys):
@@ -93,17 +47,6 @@ def test_cli_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path):
     assert json.loads(r.stdout)["status"] == "jammed"
 
 
-def test_files_without_later_fields_load_with_their_old_values(packing, tmp_path):
-    path = save_packing(tmp_path / "p.h5", packing)
-    with h5py.File(path, "r+") as f:
-        for name in [k for k in f.attrs if k.startswith("lbfgs_")] + ["stop_below_window",
-                                                                      "minimiser"]:
-            del f.attrs[name]
-    loaded = load_packing(path)
-    assert loaded.params.stop_below_window is False and loaded.params.minimiser == "fire"
-    assert loaded.lbfgs == LbfgsParams()
-
-
 def test_cli_minimise_fully_is_recorded(tmp_path, capsys):
     out = tmp_path / "p.h5"
     assert main(["jam", "--N", "16", "--mu", "0", "--minimise-fully", "-o", str(out)]) == 0
@@ -116,3 +59,21 @@ def test_cli_minimiser_is_recorded(tmp_path, capsys):
                  "--json", "-o", str(out)]) == 0
     assert json.loads(capsys.readouterr().out)["minimiser"] == "lbfgs"
     assert load_packing(out).params.minimiser == "lbfgs"
+
+
+def test_cli_jams_a_sine_profile(tmp_path, capsys):
+    out = tmp_path / "p.h5"
+    assert main(["jam", "--profile", "sine", "--N", "16", "--n", "100", "--mu", "1", "--json",
+                 "-o", str(out)]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["profile"] == "sine" and s["n_mobilised"] == 0 and "eps" not in s
+    assert load_packing(out).surface.profile == "sine"
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--profile", "square"], "profile must be one of"),
+    (["--profile", "sine", "--eps", "0.1"], "--eps is not a parameter of profile 'sine'")])
+def test_cli_bad_profile_exits_2(args, word, capsys):
+    assert main(["jam", "--N", "8", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and word in err[0]

@@ -1,7 +1,7 @@
 """Is z_J(mu) at n = 10 sensitive to the minimiser, the angle inertia, the tolerance or the
 rattler rule?  Prints mean +- standard error of z_J, phi_J, n_m over seeds per variant.
 
-Usage: python docs/investigate_n10.py [--seeds 4] [--mu 0.1,0.464,1.0]
+Usage: python studies/investigate_n10.py [--seeds 4] [--mu 0.1,0.464,1.0]
 """
 import argparse
 
@@ -31,7 +31,7 @@ def main():
     print(f"n = 10, eps = 0.1, N = {a.N}, seeds 0..{a.seeds - 1}")
     print(f"{'mu':>6} {'variant':<22} {'z_J':>16} {'phi_J':>16} {'n_m':>16}")
     for mu in map(float, a.mu.split(",")):
-        s = rj.Surface(n=10, mu=mu, eps=0.1)
+        s = rj.TriangleSurface(n=10, mu=mu, eps=0.1)
         for name, fire in VARIANTS.items():
             packs = [jam(s, JamParams(N=a.N), k, fire) for k in range(a.seeds)]
             ms = [p.analysis.measurements for p in packs if p.jammed]
