@@ -13,7 +13,7 @@ from roughjam import kernels
 from roughjam.protocol import JamParams, random_start
 
 SURFACES = {"frictionless": rj.smooth_disks(),
-            "rough n=1e4 mu=1 eps=0.1": rj.Surface(n=10000, mu=1.0, eps=0.1)}
+            "rough n=1e4 mu=1 eps=0.1": rj.TriangleSurface(n=10000, mu=1.0, eps=0.1)}
 
 
 @nb.njit
@@ -48,10 +48,11 @@ def per_eval(ws, s):
 def per_iteration(config, s):
     """Seconds per FIRE step (the same deterministic run, repeated; best of ``TRIALS``)."""
     iters = max(100, 1_000_000 // config.N)
-    fire = rj.FireParams(tol=1e-300, max_iter=iters)
-    steps = rj.Workspace(config, s, fire).minimise().iterations    # compile; may end early at V = 0
-    workspaces = iter([rj.Workspace(config, s, fire) for _ in range(TRIALS)])
-    return best_of(lambda: next(workspaces).minimise()) / steps
+    params = rj.FireParams(tol=1e-300, max_iter=iters)
+    fire = rj.Fire(params)
+    steps = fire.minimise(rj.System(config, s, params.skin), s).fire_steps  # compile; may end at V = 0
+    systems = iter([rj.System(config, s, params.skin) for _ in range(TRIALS)])
+    return best_of(lambda: fire.minimise(next(systems), s)) / steps
 
 
 def measure(sizes):
@@ -59,9 +60,9 @@ def measure(sizes):
     rows = []
     for N in sizes:
         c = random_start(JamParams(N=N, phi_start=0.84), 0)
-        _, c = rj.minimise(c, rj.smooth_disks(), rj.FireParams(max_iter=20000))
+        _, c = rj.minimise(c, rj.smooth_disks(), fire=rj.FireParams(max_iter=20000))
         for name, s in SURFACES.items():
-            ws = rj.Workspace(c, s)
+            ws = rj.System(c, s, rj.FireParams().skin)
             te, ti = per_eval(ws, s), per_iteration(c, s)
             rows.append(dict(N=N, surface=name, pairs=ws.plist.count, eval_us=te * 1e6,
                              iteration_us=ti * 1e6, ns_per_particle_iteration=ti / N * 1e9))

@@ -12,10 +12,10 @@ import roughjam as rj
 from roughjam.protocol import JamParams, jam
 
 CASES = {"smooth": rj.smooth_disks(),
-         "eps0.25": rj.Surface(n=10000, mu=1.0, eps=0.25),
-         "eps0.1": rj.Surface(n=10000, mu=1.0, eps=0.1),
-         "eps0.01": rj.Surface(n=10000, mu=1.0, eps=0.01),
-         "mu4-eps0.25": rj.Surface(n=10000, mu=4.0, eps=0.25)}
+         "eps0.25": rj.TriangleSurface(n=10000, mu=1.0, eps=0.25),
+         "eps0.1": rj.TriangleSurface(n=10000, mu=1.0, eps=0.1),
+         "eps0.01": rj.TriangleSurface(n=10000, mu=1.0, eps=0.01),
+         "mu4-eps0.25": rj.TriangleSurface(n=10000, mu=4.0, eps=0.25)}
 
 
 def case(name):
@@ -31,8 +31,8 @@ def one(name, N, seed):
     first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
     compress = sum(s["iterations"] for s in steps[:first + 1])
     m = p.analysis.measurements if p.analysis else None
-    return dict(seed=seed, status=p.status, wall=p.wall_time, iterations=p.fire_iterations,
-                compress=compress, bisect=p.fire_iterations - compress,
+    return dict(seed=seed, status=p.status, wall=p.wall_time, iterations=(p.fire_steps + p.lbfgs_evaluations),
+                compress=compress, bisect=(p.fire_steps + p.lbfgs_evaluations) - compress,
                 phi_J=m.phi_J if m else float("nan"), z_J=m.z_J if m else float("nan"),
                 n_m=m.n_m if m else float("nan"))
 
@@ -74,10 +74,10 @@ def profile(name, seed=0, N=128) -> str:
     steps = []
     p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append)
     first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
-    lines = [f"{name}, seed {seed}: {p.fire_iterations} iterations, {p.steps} steps, "
+    lines = [f"{name}, seed {seed}: {(p.fire_steps + p.lbfgs_evaluations)} iterations, {p.steps} steps, "
              f"{p.wall_time:.2f} s, phi_J = {steps[-1]['phi']:.5f}", "",
              "| stage | steps | iterations | share | per step |", "|---|---|---|---|---|"]
-    total = max(p.fire_iterations, 1)
+    total = max((p.fire_steps + p.lbfgs_evaluations), 1)
 
     def row(label, chunk):
         its = sum(s["iterations"] for s in chunk)

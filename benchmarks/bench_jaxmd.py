@@ -72,7 +72,7 @@ from jax import lax  # noqa: E402
 from jax_md import minimize, partition, quantity, smap, space  # noqa: E402
 
 import roughjam as rj  # noqa: E402
-from roughjam.minimiser import FireParams  # noqa: E402
+from roughjam import FireParams  # noqa: E402
 from roughjam.protocol import JamParams, jam, random_start  # noqa: E402
 
 # jax's scatter warns about an int64 -> int32 cast inside jax-md's neighbour list under x64.
@@ -308,15 +308,15 @@ def main():
         r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
         d_phi = d.analysis.measurements.phi_J if d.jammed else float("nan")
         row = dict(seed=seed, rj_t=min(r[0].wall_time for r in runs),
-                   jm_t=min(r[2]["wall_time"] for r in runs), rj_it=p.fire_iterations,
+                   jm_t=min(r[2]["wall_time"] for r in runs), rj_it=(p.fire_steps + p.lbfgs_evaluations),
                    jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"],
-                   d_t=min(r[1].wall_time for r in runs), d_it=d.fire_iterations, d_phi=d_phi)
+                   d_t=min(r[1].wall_time for r in runs), d_it=(d.fire_steps + d.lbfgs_evaluations), d_phi=d_phi)
         rows.append(row)
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
               f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
               f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {d.wall_time:>12.2f} "
-              f"{d.fire_iterations:>8} {d_phi:>9.6f}", flush=True)
+              f"{(d.fire_steps + d.lbfgs_evaluations):>8} {d_phi:>9.6f}", flush=True)
         for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"]),
                                      ("roughjam default", d.status, d.reason)):
             if status != "jammed":

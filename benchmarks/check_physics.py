@@ -15,7 +15,7 @@ import argparse
 import math
 import statistics
 
-from roughjam.minimiser import FireParams
+from roughjam import FireParams
 from roughjam.protocol import JamParams, jam
 
 from bench_jam import CASES
@@ -52,7 +52,7 @@ def table(results) -> str:
             stats = [mean_se([r[q] for r in ok]) for q in QUANTITIES]
             lines.append(f"| {name} | {variant} | {len(ok)}/{len(rows)} | "
                          f"{sum(r['wall_time'] for r in rows):.1f} | "
-                         f"{sum(r['fire_iterations'] for r in rows)} | "
+                         f"{sum(r['fire_steps'] + r['lbfgs_evaluations'] for r in rows)} | "
                          + " | ".join(f"{m:.4f} +- {se:.4f}" for m, se in stats) + " |")
             diffs.append(stats)
         *others, b = diffs

@@ -30,7 +30,7 @@ class SineSurface:
     |f'| reaches mu only at isolated angles, so no contact is fully mobilised (n_m = 0).
 
     Attributes:
-        n: number of asperities per pi of arc; even, >= 2 (so that f has period pi).
+        n: even, >= 2 (so that f has period pi); n asperities around the particle.
         mu: maximal slope max |f'|; finite, >= 0 (0 = smooth disks).
     """
 

@@ -61,7 +61,7 @@ class TriangleSurface:
     """The paper's rough surface: f(theta) = mu (2 pi/n) Tri_eps(n theta/2 pi).
 
     Attributes:
-        n: number of asperities per pi of arc; even, >= 2.
+        n: even, >= 2; f has period 2 pi/n, i.e. n asperities around the particle.
         mu: effective friction coefficient, max |f'|; finite, >= 0 (0 = smooth disks).
         eps: smoothing of the triangle's corners, in (0, 1/4].
     """
