@@ -13,6 +13,7 @@ on the non-rattlers, for counting states of self-stress and floppy modes.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -64,6 +65,30 @@ class Analysis:
         c = self.contacts
         r = np.abs(c.f_t[self.kept] / c.f_n[self.kept])
         return r / mu if mu else r
+
+
+def measurement_error(m: dict, N: int | None = None) -> str | None:
+    """Why the measurements ``m`` of a jammed packing cannot be right, or None.
+
+    Every value must be finite, phi_J in (0, 4), z_J in [0, N - 1], n_m in [0, z_J / 2],
+    n_rattlers in [0, N], and pressure, energy and residual >= 0.  Catches a table or
+    file whose numbers were damaged after the jam.
+    """
+    upper = math.inf if N is None else N
+    bounds = {"phi_J": (0.0, 4.0), "z_J": (0.0, max(upper - 1, 0)), "n_rattlers": (0, upper),
+              "pressure": (0.0, math.inf), "energy_per_particle": (0.0, math.inf),
+              "max_residual": (0.0, math.inf)}
+    for key, (lo, hi) in bounds.items():
+        if key not in m:
+            continue
+        v = float(m[key])
+        if not (math.isfinite(v) and lo <= v <= hi) or (key == "phi_J" and v == 0.0):
+            return f"{key} = {v!r} is out of range"
+    if "n_m" in m:
+        v, z = float(m["n_m"]), float(m.get("z_J", math.inf))
+        if not (math.isfinite(v) and 0.0 <= v <= z / 2):
+            return f"n_m = {v!r} is out of range [0, z_J / 2]"
+    return None
 
 
 def analyse(config: Configuration, surface: Surface, rattler_threshold: int = 2) -> Analysis:

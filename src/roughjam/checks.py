@@ -86,6 +86,14 @@ def choice(*options: str) -> Check:
     return check
 
 
+def token(x: float | int) -> str:
+    """A file-name token that gives back x exactly: ``f"{x:g}"`` where that round-trips
+    (so 0.1 -> "0.1", 1.0 -> "1"), else the shortest exact ``repr`` (0.1000001 ->
+    "0.1000001").  float(token(x)) == x, so distinct values never share a token."""
+    short = f"{x:g}"
+    return short if float(short) == x else repr(float(x))
+
+
 def validate(obj) -> None:
     """Run ``obj.CHECKS`` on the fields of a frozen dataclass, storing the converted values."""
     for name, check in type(obj).CHECKS.items():

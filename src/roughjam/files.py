@@ -1,10 +1,24 @@
 """Atomic file writes: every file the project writes goes through ``atomic_write``."""
 from __future__ import annotations
 
+import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Callable
+
+
+class StorageError(OSError):
+    """A file could not be written (full or read-only disk, no permission): one line
+    naming the path and the cause.  The earlier file, if any, is kept."""
+
+    def __init__(self, path, cause: str, code: int | None = None):
+        super().__init__(code, f"cannot write {path}: {cause}")
+        self.path = Path(path)
+
+    def __str__(self) -> str:
+        return self.strerror
 
 
 def _umask() -> int:
@@ -14,20 +28,27 @@ def _umask() -> int:
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
-                 overwrite: bool = True) -> Path:
+                 overwrite: bool = True, size: int = 0) -> Path:
     """Create ``path`` by ``write(tmp)`` on a temporary file in the same folder.
 
     The temporary file gets the permissions a new file would (0666 less the umask),
     is fsynced and renamed into place, and the folder is fsynced, so a reader sees
-    either the old file or the complete new one.  On any error the temporary file is
-    removed and the exception propagates.  With ``overwrite`` False an existing
-    ``path`` raises FileExistsError before anything is written.
+    either the old file or the complete new one.  With ``size`` (the bytes to be
+    written) the free space is checked first.  Any OSError becomes a StorageError
+    naming the path and the cause; on any error the temporary file is removed and the
+    earlier file is kept.  With ``overwrite`` False an existing ``path`` raises
+    FileExistsError before anything is written.
     """
     path = Path(path)
     if not overwrite and path.exists():
         raise FileExistsError(f"{path} exists")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    os.close(fd)
+    try:
+        if size and shutil.disk_usage(path.parent).free < size + 65536:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+        os.close(fd)
+    except OSError as e:
+        raise StorageError(path, e.strerror or str(e), e.errno) from None
     try:
         os.chmod(tmp, 0o666 & ~_umask())
         write(Path(tmp))
@@ -43,12 +64,29 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
             os.fsync(dir_fd)
         finally:
             os.close(dir_fd)
-    except BaseException:
+    except FileExistsError:
         Path(tmp).unlink(missing_ok=True)
+        raise
+    except OSError as e:
+        _remove(tmp)
+        if isinstance(e, StorageError):
+            raise
+        raise StorageError(path, e.strerror or str(e), e.errno) from None
+    except BaseException:
+        _remove(tmp)
         raise
     return path
 
 
+def _remove(tmp: str) -> None:
+    """Remove a temporary file; on a read-only disk there may be nothing one can do."""
+    try:
+        Path(tmp).unlink(missing_ok=True)
+    except OSError:
+        pass
+
+
 def write_text(path: str | os.PathLike, text: str) -> Path:
     """``atomic_write`` of a text file (UTF-8)."""
-    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    data = text.encode("utf-8")
+    return atomic_write(path, lambda tmp: tmp.write_bytes(data), size=len(data))

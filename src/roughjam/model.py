@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from numbers import Real
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class Configuration:
         if np.any(rad <= 0):
             raise ValueError("radii must be > 0")
         L = self.box_length
-        if not (isinstance(L, (int, float, np.floating)) and math.isfinite(L) and L > 0):
+        if not (isinstance(L, Real) and not isinstance(L, bool) and math.isfinite(L) and L > 0):
             raise ValueError(f"box_length must be a finite number > 0 (got {L!r})")
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "angles", ang)
@@ -102,6 +103,23 @@ class Contacts:
         return len(self.i)
 
 
+def coincident_error(positions: np.ndarray, L: float, order=None) -> ValueError:
+    """A ValueError naming two particles at the same centre (modulo the box).
+
+    The kernels divide by the distance of each pair, so such a configuration has no
+    defined force.  ``order`` maps stored indices back to the caller's.
+    """
+    wrapped = np.mod(np.asarray(positions), L)
+    _, first, inverse, counts = np.unique(wrapped, axis=0, return_index=True,
+                                          return_inverse=True, return_counts=True)
+    dup = np.flatnonzero(counts[inverse.ravel()] > 1)
+    if len(dup) < 2:
+        return ValueError("positions must be distinct: two particles are at the same centre")
+    i, j = sorted(int(k if order is None else order[k]) for k in dup[:2])
+    return ValueError(f"positions must be distinct: particles {i} and {j} are at the same "
+                      f"centre {tuple(float(x) for x in wrapped[dup[0]])}")
+
+
 def check_box(config: Configuration, surface: Surface, skin: float = 0.0) -> float:
     """Return 1 + max f; reject boxes too small for the minimum-image convention."""
     reach = 1.0 + surface.max_f
@@ -126,8 +144,11 @@ def evaluate(config: Configuration, surface: Surface) -> Evaluation:
     pos, plist, reach = _pair_list(config, surface)
     force = np.zeros((config.N, 3))
     arc = None if surface.smooth else config.radii * config.angles
-    V = kernels.energy_forces(pos, arc, config.box_length, plist.pairs, plist.table, plist.count,
-                              surface.params, force)
+    try:
+        V = kernels.energy_forces(pos, arc, config.box_length, plist.pairs, plist.table,
+                                  plist.count, surface.params, force)
+    except ZeroDivisionError:
+        raise coincident_error(config.positions, config.box_length) from None
     return Evaluation(float(V), force[:, :2].copy(), force[:, 2] * config.radii)
 
 
@@ -135,9 +156,12 @@ def contacts(config: Configuration, surface: Surface) -> Contacts:
     """All pairs with h_ij < 0, with their normal and tangential forces."""
     pos, plist, reach = _pair_list(config, surface)
     out = np.zeros((plist.count, 7))
-    c = kernels.contact_data(pos, config.angles, config.radii, config.box_length,
-                             plist.pairs, plist.count, surface.params, reach**2,
-                             not surface.smooth, out)
+    try:
+        c = kernels.contact_data(pos, config.angles, config.radii, config.box_length,
+                                 plist.pairs, plist.count, surface.params, reach**2,
+                                 not surface.smooth, out)
+    except ZeroDivisionError:
+        raise coincident_error(config.positions, config.box_length) from None
     out = out[:c]
     mobilised = surface.mobilised(out[:, 6])
     return Contacts(out[:, 0].astype(np.int64), out[:, 1].astype(np.int64), out[:, 2],

@@ -29,6 +29,7 @@ import pandas as pd
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
+from .analysis import measurement_error
 from .files import atomic_write
 from .surfaces import TriangleSurface
 
@@ -42,13 +43,41 @@ MARKERS = "osD^vp<>h*"
 # ---------------------------------------------------------------- data
 
 
+REQUIRED = ("status", "n", "mu", "eps", "phi_J", "z_J", "n_m", "file")
+MAX_FORCE_RATIO = 10.0          # |f_t/f_n| <= MAX_FORCE_RATIO max(mu, 1): R |f'|/r, r ~ R
+
+
+class PlotError(ValueError):
+    """A results folder the figures cannot be drawn from: one line naming the file or row."""
+
+
 def jammed_rows(results_dir: str | os.PathLike) -> pd.DataFrame:
     """The jammed rows of ``results_dir/results.csv`` (a table without a profile column,
-    from before the sine profile, holds triangles)."""
-    df = pd.read_csv(Path(results_dir) / "results.csv")
+    from before the sine profile, holds triangles).
+
+    Raises PlotError naming the file, or the row, if the table cannot be parsed, lacks a
+    column the figures need, or holds a measurement out of range.
+    """
+    path = Path(results_dir) / "results.csv"
+    try:
+        df = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+        raise PlotError(f"{path} is not a readable results table "
+                        f"({str(e).splitlines()[0][:160]})") from None
+    missing = [c for c in REQUIRED if c not in df]
+    if missing:
+        raise PlotError(f"{path} lacks the column {missing[0]!r} (needs {', '.join(REQUIRED)})")
     if "profile" not in df:
         df["profile"] = "triangle"
-    return df[df["status"] == "jammed"].reset_index(drop=True)
+    df = df[df["status"] == "jammed"].reset_index(drop=True)
+    for k, row in df.iterrows():
+        try:
+            why = measurement_error(row.to_dict(), int(row["N"]) if "N" in df else None)
+        except (TypeError, ValueError):
+            why = "a measurement is not a number"
+        if why:
+            raise PlotError(f"{path}, row of {row['file']}: {why}")
+    return df
 
 
 def triangles(df: pd.DataFrame) -> pd.DataFrame:
@@ -72,14 +101,28 @@ def point_means(rows: pd.DataFrame, keys: list[str],
 
 
 def force_ratios(results_dir: str | os.PathLike, rows: pd.DataFrame) -> np.ndarray:
-    """|f_t/f_n| over the contacts between non-rattlers of the packings in ``rows``."""
+    """|f_t/f_n| over the contacts between non-rattlers of the packings in ``rows``.
+
+    Raises PlotError naming the file if it cannot be read (checksums included) or holds
+    forces that no packing has (f_n <= 0, non-finite, |f_t/f_n| > 10 max(mu, 1)).
+    """
     parts = [np.empty(0)]
-    for name in rows["file"]:
-        with h5py.File(Path(results_dir) / name, "r") as f:
-            rattler = f["rattler"][()]
-            c = {k: f["contacts"][k][()] for k in ("i", "j", "f_n", "f_t")}
+    for name, mu in zip(rows["file"], rows["mu"]):
+        path = Path(results_dir) / name
+        try:
+            with h5py.File(path, "r") as f:
+                rattler = f["rattler"][()]
+                c = {k: f["contacts"][k][()] for k in ("i", "j", "f_n", "f_t")}
+        except (OSError, KeyError, ValueError) as e:
+            raise PlotError(f"{path} is not a readable packing file "
+                            f"({str(e).splitlines()[0][:160]})") from None
         kept = ~(rattler[c["i"]] | rattler[c["j"]])
-        parts.append(np.abs(c["f_t"][kept] / c["f_n"][kept]))
+        f_n, f_t = c["f_n"][kept], c["f_t"][kept]
+        ratio = np.abs(f_t / np.where(f_n > 0, f_n, np.nan))
+        if not np.all(np.isfinite(ratio) & (ratio <= MAX_FORCE_RATIO * max(float(mu), 1.0))):
+            raise PlotError(f"{path} holds contact forces out of range (f_n <= 0 or "
+                            f"|f_t/f_n| > {MAX_FORCE_RATIO:g} max(mu, 1))")
+        parts.append(ratio)
     return np.concatenate(parts)
 
 
@@ -264,9 +307,21 @@ def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
     return fig, []
 
 
+FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6")
+
+
+def existing_figures(out_dir: str | os.PathLike) -> list[Path]:
+    """The figure files that ``write_figures`` would replace in ``out_dir``."""
+    return [p for name in FIGURES for p in (Path(out_dir) / f"{name}.png",
+                                            Path(out_dir) / f"{name}.pdf") if p.exists()]
+
+
 def write_figures(results_dir: str | os.PathLike,
                   out_dir: str | os.PathLike) -> tuple[list[Path], list[str]]:
-    """Draw every figure that has data; return the files written and the messages."""
+    """Draw every figure that has data; return the files written and the messages.
+
+    Raises PlotError (see ``jammed_rows``, ``force_ratios``) before any file is written.
+    """
     df = jammed_rows(results_dir)
     drawn = [("fig2", (figure2(), [])), ("fig3", figure3(df)),
              ("fig4", figure4(df, results_dir)), ("fig5", figure5(df, results_dir)),

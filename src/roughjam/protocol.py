@@ -28,6 +28,9 @@ from .system import System
 
 ROUGHNESS_LIMIT = 0.1
 LBFGS_MU_LIMIT = 1.0
+MAX_N = 10_000_000
+MAX_SEED = 2**63 - 1            # seeds are stored as 64-bit integers
+BYTES_PER_PARTICLE = 2_000      # state, pair table (15 float64 rows for ~8 pairs) and copies
 
 
 @dataclass(frozen=True)
@@ -70,8 +73,8 @@ class JamParams:
     minimiser: str = "fire"
 
     CHECKS: ClassVar[dict] = {
-        "N": checks.integer(lo=2), "radius_small": checks.number(lo=0.0, lo_open=True),
-        "radius_large": checks.number(lo=0.0, lo_open=True),
+        "N": checks.integer(lo=2, hi=MAX_N), "radius_small": checks.number(lo=1e-3, hi=1e3),
+        "radius_large": checks.number(lo=1e-3, hi=1e3),
         "phi_start": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
         "dphi": checks.number(lo=0.0, lo_open=True), "v_low": checks.number(lo=0.0, lo_open=True),
         "v_high": checks.number(lo=0.0, lo_open=True),
@@ -156,6 +159,43 @@ def minimiser_warnings(surface: Surface, params: JamParams) -> tuple:
     return ()
 
 
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux's MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams = FireParams()) -> int:
+    """Refuse, before any work, a jam that cannot run: ValueError naming the parameter.
+
+    The seed must be an integer in [0, 2^63 - 1]; the random start's box must exceed twice
+    the interaction range (2 R_max (1 + max f) + skin) for the minimum-image convention;
+    the state must fit in the memory available (about ``BYTES_PER_PARTICLE`` per disk).
+    Returns the seed as an int.
+    """
+    seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
+    rad = params.radii()
+    L = math.sqrt(math.pi * float(np.sum(rad**2)) / params.phi_start)
+    reach = 2.0 * (2.0 * params.radius_large * (1.0 + surface.max_f)
+                   + fire.skin * params.radius_small)
+    if not L > reach:
+        raise ValueError(f"N must be large enough for the box to exceed twice the interaction "
+                         f"range: N = {params.N} gives a box of side {L:.3g} at phi_start = "
+                         f"{params.phi_start:g}, the range needs more than {reach:.3g} "
+                         f"(max f = {surface.max_f:.3g}); use more disks or a smoother surface")
+    need, free = BYTES_PER_PARTICLE * params.N, available_memory()
+    if free is not None and need > free:
+        raise ValueError(f"N must fit in memory: N = {params.N} needs about {need / 1e9:.1f} GB, "
+                         f"{free / 1e9:.1f} GB are available")
+    return seed
+
+
 def random_start(params: JamParams, seed: int) -> Configuration:
     """Uniform random centres and angles in [0, 2 pi) at phi_start."""
     rng = np.random.default_rng(seed)
@@ -184,6 +224,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         observer: called as ``observer(event, config, info)`` with event "start" (the
             relaxed random start), "step", "flip" and "end", for trajectories.
     """
+    seed = check_jam(surface, params, seed, fire)
     t0 = time.perf_counter()
     system = System(random_start(params, seed), surface, fire.skin)
     minimiser = make_minimiser(params.minimiser, fire, lbfgs)
@@ -202,6 +243,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     def end(status, reason=""):
         config = system.config
         analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
+        if analysis is not None and analysis.measurements.n_rattlers == params.N:
+            status, reason, analysis = "failed", (
+                f"every particle is a rattler (fewer than rattler_threshold = "
+                f"{params.rattler_threshold} contacts): no contact network at phi={phi:.6f}"), None
         notify("end", analysis.measurements.energy_per_particle if analysis else math.nan)
         return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
                        work[0], work[1], steps, flips, time.perf_counter() - t0,

@@ -10,10 +10,15 @@ Layout (docs/file-format.md; float64 unless marked):
   LbfgsParams field as ``lbfgs_<name>``, and every measurement (phi_J, z_J, n_m,
   n_rattlers, ...) of a jammed packing.
 
-Files of format 0.1 (no ``profile``, a single ``fire_iterations`` count) load too.
+Every dataset is chunked with HDF5's Fletcher32 checksum, so a corrupted file is
+refused on reading (``PackingFileError``).  The file is built in memory and written
+by ``files.atomic_write`` (free space checked first), so a full or read-only disk
+is a ``StorageError`` and never reaches HDF5.  Files of format 0.1 (no ``profile``,
+a single ``fire_iterations`` count, no checksums) load too.
 """
 from __future__ import annotations
 
+import io
 import os
 from dataclasses import fields
 from pathlib import Path
@@ -33,10 +38,23 @@ from .surfaces import from_attrs
 CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
 
+class PackingFileError(ValueError):
+    """A file that is not a readable packing file (missing, truncated, corrupted)."""
+
+
+def _dataset(group, name: str, data) -> None:
+    """A dataset with the Fletcher32 checksum (chunked; an empty one needs no checksum)."""
+    data = np.asarray(data)
+    if data.size:
+        group.create_dataset(name, data=data, chunks=data.shape, fletcher32=True)
+    else:
+        group.create_dataset(name, data=data)
+
+
 def _write(f: h5py.File, p: Packing) -> None:
     c = p.config
     for name, data in (("positions", c.positions), ("angles", c.angles), ("radii", c.radii)):
-        f.create_dataset(name, data=np.asarray(data, dtype=np.float64))
+        _dataset(f, name, np.asarray(data, dtype=np.float64))
     a = f.attrs
     a.update(p.surface.to_attrs())
     a.update(dict(box_length=c.box_length, max_f=p.surface.max_f, seed=p.seed, status=p.status,
@@ -48,21 +66,31 @@ def _write(f: h5py.File, p: Packing) -> None:
     a.update({f"lbfgs_{k.name}": getattr(p.lbfgs, k.name) for k in fields(LbfgsParams)})
     if p.analysis is None:
         return
-    f.create_dataset("rattler", data=p.analysis.rattler)
+    _dataset(f, "rattler", p.analysis.rattler)
     g = f.create_group("contacts")
     for name in CONTACT_FIELDS:
-        g.create_dataset(name, data=getattr(p.analysis.contacts, name))
+        _dataset(g, name, getattr(p.analysis.contacts, name))
     a.update(p.analysis.measurements.to_dict())
 
 
-def save_packing(path: str | os.PathLike, packing: Packing) -> Path:
-    """Write ``packing`` to ``path`` atomically (``files.atomic_write``)."""
+def packing_bytes(packing: Packing) -> bytes:
+    """The HDF5 file of ``packing``, built in memory."""
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as f:
+        _write(f, packing)
+    return buffer.getvalue()
 
-    def write(tmp: Path) -> None:
-        with h5py.File(tmp, "w") as f:
-            _write(f, packing)
 
-    return atomic_write(path, write)
+def save_packing(path: str | os.PathLike, packing: Packing, overwrite: bool = True) -> Path:
+    """Write ``packing`` to ``path`` atomically (``files.atomic_write``).
+
+    Raises:
+        StorageError: the disk is full or read-only, or the folder not writable; an
+            earlier file at ``path`` is kept.
+        FileExistsError: ``path`` exists and ``overwrite`` is False.
+    """
+    data = packing_bytes(packing)
+    return atomic_write(path, lambda tmp: tmp.write_bytes(data), overwrite, size=len(data))
 
 
 # Fields added after the first file format, with the value files without them were made with
@@ -90,9 +118,51 @@ def work_counts(a, minimiser: str) -> dict:
     return {"fire_steps": 0, "lbfgs_evaluations": 0, key: total}
 
 
+def _open(path):
+    """The HDF5 file at ``path`` for reading, or PackingFileError naming it."""
+    if not Path(path).is_file():
+        raise PackingFileError(f"{path} is not a readable packing file (no such file)")
+    try:
+        return h5py.File(path, "r")
+    except (OSError, ValueError) as e:
+        raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
+
+
+def _cause(e: Exception) -> str:
+    """HDF5's reason in a few words: the text in its parentheses, else the message."""
+    text = str(e).strip("'\"")
+    if "(" in text and text.endswith(")"):
+        text = text[text.index("(") + 1:-1]
+    return text.strip() or type(e).__name__
+
+
+def _verify(f: h5py.File) -> None:
+    """Read every dataset, so that HDF5 checks its Fletcher32 checksum."""
+    def read(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            obj[()]
+
+    f.visititems(read)
+
+
 def load_packing(path: str | os.PathLike) -> Packing:
-    """Read a packing file; the analysis is recomputed from the stored coordinates."""
-    with h5py.File(path, "r") as f:
+    """Read a packing file; the analysis is recomputed from the stored coordinates.
+
+    Raises:
+        PackingFileError: the file is missing, not HDF5, truncated, fails its checksums or
+            lacks a packing's datasets and attributes; the message names the file.
+    """
+    try:
+        return _load(path)
+    except PackingFileError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as e:
+        raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
+
+
+def _load(path) -> Packing:
+    with _open(path) as f:
+        _verify(f)
         a = f.attrs
         config = Configuration(f["positions"][()], f["angles"][()], f["radii"][()],
                                float(a["box_length"]))
@@ -111,12 +181,23 @@ def load_packing(path: str | os.PathLike) -> Packing:
 
 
 def stored_params(path: str | os.PathLike) -> JamParams:
-    """The protocol parameters a packing file was made with."""
-    with h5py.File(path, "r") as f:
-        return _attrs(f.attrs, JamParams)
+    """The protocol parameters a packing file was made with (PackingFileError if unreadable)."""
+    try:
+        with _open(path) as f:
+            return _attrs(f.attrs, JamParams)
+    except (OSError, KeyError, ValueError, TypeError) as e:
+        if isinstance(e, PackingFileError):
+            raise
+        raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
 
 
 def stored_measurements(path: str | os.PathLike) -> Measurements:
     """The measurements as written in the file (not recomputed)."""
-    with h5py.File(path, "r") as f:
+    with _open(path) as f:
         return _attrs(f.attrs, Measurements)
+
+
+def stored_status(path: str | os.PathLike) -> str:
+    """The status ("jammed" or "failed") written in a packing file."""
+    with _open(path) as f:
+        return str(f.attrs["status"])

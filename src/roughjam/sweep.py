@@ -27,6 +27,9 @@ No command-line code here: ``cli.sweep`` parses the arguments and shows progress
 """
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import itertools
 import logging
 import math
@@ -36,15 +39,20 @@ import tomllib
 from collections import namedtuple
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Protocol
+from typing import Iterator, Protocol
 
 import h5py
 import numpy as np
 import pandas as pd
 
-from .files import atomic_write
-from .protocol import JamParams
+from . import checks
+from .analysis import measurement_error
+from .files import StorageError, atomic_write
+from .protocol import JamParams, check_jam
 from .surfaces import PROFILES, Surface, surface_class
+
+MAX_JOBS = 1_000_000            # jams in one sweep (points x samples)
+IN_FLIGHT_PER_WORKER = 4        # jams submitted ahead of the results, per worker
 
 SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
@@ -65,6 +73,11 @@ class SweepError(ValueError):
     """An invalid sweep file, or a store it cannot go on with: one line naming the key."""
 
 
+class SweepStopped(RuntimeError):
+    """A sweep that stopped before its end (a storage fault, an unreachable scheduler):
+    one line saying why; every finished jam is kept."""
+
+
 @dataclass(frozen=True)
 class Point:
     """One parameter point: a surface and the protocol's size and radii."""
@@ -76,8 +89,9 @@ class Point:
 
     @property
     def name(self) -> str:
+        """A file-name stem that gives back the point's exact values (``checks.token``)."""
         return (f"{self.surface.name}_N{self.N}"
-                f"_rs{self.radius_small:g}_rl{self.radius_large:g}")
+                f"_rs{checks.token(self.radius_small)}_rl{checks.token(self.radius_large)}")
 
 
 @dataclass(frozen=True)
@@ -88,6 +102,7 @@ class Sweep:
     samples: int
     protocol: dict
     output: Path
+    duplicates: int = 0
 
     def params(self, p: Point) -> JamParams:
         return JamParams(N=p.N, radius_small=p.radius_small, radius_large=p.radius_large,
@@ -96,26 +111,34 @@ class Sweep:
     def path(self, p: Point, seed: int) -> Path:
         return self.output / "packings" / f"{p.name}_seed{seed}.h5"
 
-    def jobs(self):
-        """Every (point, seed), seed by seed, so that each point gets data early."""
-        return [(p, s) for s in range(self.samples) for p in self.points]
+    @property
+    def n_jobs(self) -> int:
+        return self.samples * len(self.points)
 
-    def pending(self):
-        return [(p, s) for p, s in self.jobs() if not self.path(p, s).exists()]
+    def jobs(self) -> Iterator[tuple[Point, int]]:
+        """Every (point, seed), seed by seed, so that each point gets data early (lazily)."""
+        return ((p, s) for s in range(self.samples) for p in self.points)
+
+    def finished(self) -> Iterator[tuple[Point, int]]:
+        """The jobs whose packing file exists."""
+        names = {f.name for f in (self.output / "packings").glob("*.h5")}
+        return ((p, s) for p, s in self.jobs() if self.path(p, s).name in names)
+
+    def pending(self) -> Iterator[tuple[Point, int]]:
+        names = {f.name for f in (self.output / "packings").glob("*.h5")}
+        return ((p, s) for p, s in self.jobs() if self.path(p, s).name not in names)
 
     def check_store(self) -> None:
         """Raise SweepError if a finished jam of this sweep was made with other
         protocol parameters than this sweep's (its results would be mixed in)."""
-        from .storage import stored_params
+        from .storage import PackingFileError, stored_params
 
-        for p, s in self.jobs():
+        for p, s in self.finished():
             path = self.path(p, s)
-            if not path.exists():
-                continue
             try:
                 stored = stored_params(path)
-            except (OSError, KeyError) as e:
-                raise SweepError(f"{path} is not a readable packing file ({e})") from None
+            except PackingFileError as e:
+                raise SweepError(str(e)) from None
             wanted = self.params(p)
             for f in fields(JamParams):
                 old, new = getattr(stored, f.name), getattr(wanted, f.name)
@@ -170,7 +193,9 @@ def _grid_points(g, where):
         *surface_values, N = values
         try:
             surface = cls(**dict(zip(cls.FIELDS, surface_values)))
-            JamParams(N=N, radius_small=extra["radius_small"], radius_large=extra["radius_large"])
+            params = JamParams(N=N, radius_small=extra["radius_small"],
+                               radius_large=extra["radius_large"])
+            check_jam(surface, params, 0)
         except ValueError as e:
             raise SweepError(f"{where}: {e}") from None
         if surface.max_f <= extra["max_f"]:
@@ -196,17 +221,20 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
     """Read and fully validate a sweep file; raise SweepError naming the bad key."""
     path = Path(path)
     try:
-        doc = tomllib.loads(path.read_text())
+        doc = tomllib.loads(path.read_bytes().decode("utf-8"))
     except OSError as e:
         raise SweepError(f"sweep file {path} cannot be read ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise SweepError(f"sweep file {path} is not UTF-8 text (byte {e.start})") from None
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"sweep file {path} is not valid TOML ({e})") from None
     unknown = set(doc) - TOP_KEYS
     if unknown:
         raise SweepError(f"unknown key {sorted(unknown)[0]} (allowed: {', '.join(sorted(TOP_KEYS))})")
-    samples = doc.get("samples")
-    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
-        raise SweepError(f"samples must be an integer >= 1 (got {samples!r})")
+    try:
+        samples = checks.integer(lo=1, hi=MAX_JOBS)("samples", doc.get("samples"))
+    except ValueError as e:
+        raise SweepError(str(e)) from None
     grids = doc.get("grid")
     if isinstance(grids, dict):
         grids = [grids]
@@ -223,25 +251,39 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
         JamParams(**protocol)
     except (ValueError, TypeError) as e:
         raise SweepError(f"protocol: {e}") from None
-    points = []
-    for k, g in enumerate(grids):
-        points += [p for p in _grid_points(g, f"grid[{k}]") if p not in points]
+    listed = [p for k, g in enumerate(grids) for p in _grid_points(g, f"grid[{k}]")]
+    points = list(dict.fromkeys(listed))        # a point given twice is one point
     if not points:
         raise SweepError("grid has no parameter point (all dropped by max_f?)")
+    names = {}
+    for p in points:
+        if names.setdefault(p.name, p) != p:
+            raise SweepError(f"grid points {names[p.name]} and {p} would share the file "
+                             f"name {p.name}")
+    if samples * len(points) > MAX_JOBS:
+        raise SweepError(f"samples must keep the sweep within {MAX_JOBS} jams (got samples = "
+                         f"{samples} for {len(points)} points: {samples * len(points)} jams)")
     if "output" not in doc:
         raise SweepError("output is required")
     output = _output(doc["output"], path.parent) if create else Path(doc["output"])
-    return Sweep(tuple(points), samples, protocol, output)
+    return Sweep(tuple(points), samples, protocol, output, len(listed) - len(points))
 
 
-def run_one(sweep: Sweep, point: Point, seed: int) -> dict:
-    """Jam one (point, seed) and store its file; runs on a Dask worker."""
+def run_one(sweep: Sweep, point: Point, seed: int) -> str:
+    """Jam one (point, seed) and store its file, unless the file exists; runs on a Dask
+    worker and returns the packing's status.  A storage fault raises StorageError."""
     from .protocol import jam
-    from .storage import save_packing
+    from .storage import save_packing, stored_status
 
+    path = sweep.path(point, seed)
+    if path.exists():                   # finished by a worker that was lost since
+        return stored_status(path)
     packing = jam(point.surface, sweep.params(point), seed)
-    save_packing(sweep.path(point, seed), packing)
-    return packing.summary()
+    try:
+        save_packing(path, packing, overwrite=False)
+    except FileExistsError:
+        return stored_status(path)
+    return packing.status
 
 
 def read_row(path: Path, root: Path) -> dict:
@@ -260,9 +302,22 @@ def read_row(path: Path, root: Path) -> dict:
 
 
 def collect(sweep: Sweep) -> pd.DataFrame:
-    """Rebuild results.csv and aggregate.csv from the files (atomically); return the rows."""
-    rows = [read_row(sweep.path(p, s), sweep.output) for p, s in sweep.jobs()
-            if sweep.path(p, s).exists()]
+    """Rebuild results.csv and aggregate.csv from the files (atomically); return the rows.
+
+    Raises SweepError naming the file if a packing file cannot be read or holds
+    measurements out of range (``analysis.measurement_error``).
+    """
+    rows = []
+    for p, s in sweep.finished():
+        path = sweep.path(p, s)
+        try:
+            row = read_row(path, sweep.output)
+        except (OSError, KeyError, ValueError) as e:
+            raise SweepError(f"{path} is not a readable packing file ({e})") from None
+        why = measurement_error(row, p.N) if row.get("status") == "jammed" else None
+        if why:
+            raise SweepError(f"{path}: {why}; remove the file to run the jam again")
+        rows.append(row)
     table = pd.DataFrame(rows, columns=COLUMNS)
     _write_csv(table, sweep.output / "results.csv")
     _write_csv(aggregate(table), sweep.output / "aggregate.csv")
@@ -320,63 +375,164 @@ class Silent:
         pass
 
 
+@contextlib.contextmanager
+def store_lock(output: Path):
+    """Hold the results store for one sweep (an fcntl lock on ``output/.lock``).
+
+    Raises SweepError naming the process that holds it.  The lock goes with the process,
+    so a killed sweep leaves none behind.
+    """
+    path = output / ".lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as e:
+        raise SweepError(f"output folder {output} cannot be locked ({e.strerror})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as e:
+            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise SweepError(f"output folder {output} cannot be locked ({e.strerror})") from None
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "unknown"
+            raise SweepError(f"another sweep (process {holder}) is running on {output}; "
+                             "wait for it or use another output folder") from None
+        with contextlib.suppress(OSError):
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _connect(scheduler: str | None, workers: int | None, timeout: float):
+    """(client, cluster or None): a local cluster, or the scheduler at ``scheduler``."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=timeout), None
+        except (OSError, TimeoutError, ValueError) as e:
+            cause = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise SweepStopped(f"cannot reach the Dask scheduler at {scheduler} within "
+                               f"{timeout:g} s ({cause[:120]})") from None
+    # Worker processes inherit an ignored SIGINT: Ctrl-C reaches this process alone,
+    # which then shuts the cluster down.  Their own log is kept to critical messages: a
+    # jam's exception reaches this process through its future and is reported here, while
+    # a worker busy compiling when the cluster shuts down would log a heartbeat traceback.
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+    finally:
+        signal.signal(signal.SIGINT, handler)
+    return Client(cluster), cluster
+
+
+def _close(client, cluster, futures) -> None:
+    """Cancel what is left and shut down; what Dask logs meanwhile (keys it can no
+    longer gather after Ctrl-C) is noise."""
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        client.cancel(list(futures))
+        client.close(timeout=10)
+        if cluster is not None:
+            cluster.close(timeout=10)
+    except Exception:           # shutting down after an interrupt: nothing is left to save
+        pass
+    finally:
+        log.setLevel(level)
+
+
+class _Width:
+    """How many jams to keep submitted: IN_FLIGHT_PER_WORKER per worker, the count of
+    workers asked of the scheduler at most every 2 s (a cluster may grow or shrink)."""
+
+    def __init__(self, client):
+        self.client, self.value, self.when = client, IN_FLIGHT_PER_WORKER, -math.inf
+
+    def __call__(self) -> int:
+        import time
+
+        now = time.monotonic()
+        if now - self.when > 2.0:
+            self.when = now
+            n = len(self.client.scheduler_info().get("workers", {}))
+            self.value = IN_FLIGHT_PER_WORKER * max(1, n)
+        return self.value
+
+
 def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = None,
-            reporter: Reporter = Silent()) -> dict:
+            reporter: Reporter = Silent(), connect_timeout: float = 10.0) -> dict:
     """Run every pending jam on Dask; return counts of jams done, failed, raised, skipped.
 
-    Raises SweepError, before any jam, if the store holds jams made with other protocol
-    parameters (``Sweep.check_store``).  A jam that raises (a bug, not a failed jam)
-    writes no file, so it runs again on the next invocation; ``reporter.error`` says so.
-    """
-    from dask.distributed import Client, LocalCluster, as_completed
+    One sweep at a time holds the store (``store_lock``).  Jams are submitted lazily, a
+    few per worker ahead of the results, so a sweep of any size starts at once and stops
+    within seconds.  The tables are rebuilt from the files on every exit, Ctrl-C
+    included.
 
-    sweep.check_store()
-    todo = sweep.pending()
-    counts = dict(done=0, failed=0, errors=0, remaining=len(todo),
-                  skipped=len(sweep.jobs()) - len(todo))
-    if not todo:
-        collect(sweep)
+    Raises:
+        SweepError: before any jam, if another sweep holds the store or the store holds
+            jams made with other protocol parameters (``Sweep.check_store``).
+        SweepStopped: at the first storage fault of a jam (every finished jam is kept),
+            or if the scheduler cannot be reached within ``connect_timeout`` seconds.
+
+    A jam that raises anything else (a bug, not a failed jam) writes no file, so it runs
+    again on the next invocation; ``reporter.error`` says so.
+    """
+    from dask.distributed import as_completed
+
+    with store_lock(sweep.output):
+        sweep.check_store()
+        todo = sweep.pending()
+        first = next(todo, None)
+        pending = sum(1 for _ in sweep.pending())
+        counts = dict(done=0, failed=0, errors=0, remaining=pending,
+                      skipped=sweep.n_jobs - pending)
+        if first is None:
+            collect(sweep)
+            return counts
+        stopped, client, cluster, running = None, None, None, set()
+        try:
+            client, cluster = _connect(scheduler, workers, connect_timeout)
+            jobs, done = itertools.chain([first], todo), as_completed()
+            width = _Width(client)
+
+            def top_up():
+                """Keep IN_FLIGHT_PER_WORKER jams per worker submitted ahead."""
+                for p, s in itertools.islice(jobs, max(0, width() - len(running))):
+                    f = client.submit(run_one, sweep, p, s, pure=False,
+                                      key=f"jam-{p.name}-seed{s}")
+                    running.add(f)
+                    done.add(f)
+
+            top_up()
+            reporter.start(pending)
+            for fut in done:
+                running.discard(fut)
+                if fut.status == "error":
+                    e = fut.exception()
+                    if isinstance(e, StorageError):
+                        stopped = f"stopped at a storage fault: {e}"
+                        break
+                    counts["errors"] += 1
+                    reporter.error(f"{fut.key} raised {e!r}")
+                else:
+                    counts["done" if fut.result() == "jammed" else "failed"] += 1
+                counts["remaining"] -= 1
+                reporter.update(counts)
+                top_up()
+        finally:
+            reporter.close()
+            if client is not None:
+                _close(client, cluster, running)
+            try:
+                collect(sweep)
+            except StorageError as e:
+                stopped = stopped or f"the tables could not be written: {e}"
+        if stopped:
+            raise SweepStopped(f"{stopped}; {counts['done'] + counts['failed']} jams of this "
+                               f"run finished and kept, run the same command to continue")
         return counts
-    cluster = None
-    if scheduler is None:
-        # Worker processes inherit an ignored SIGINT: Ctrl-C reaches this process alone,
-        # which then shuts the cluster down.  Their own log is kept to critical messages: a
-        # jam's exception reaches this process through its future and is reported here, while
-        # a worker busy compiling when the cluster shuts down would log a heartbeat traceback.
-        os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "critical")
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
-        finally:
-            signal.signal(signal.SIGINT, handler)
-    client = Client(scheduler or cluster)
-    futures = [client.submit(run_one, sweep, p, s, pure=False, key=f"jam-{p.name}-seed{s}")
-               for p, s in todo]
-    reporter.start(len(todo))
-    try:
-        for fut in as_completed(futures):
-            if fut.status == "error":
-                counts["errors"] += 1
-                reporter.error(f"{fut.key} raised {fut.exception()!r}")
-            else:
-                counts["done" if fut.result()["status"] == "jammed" else "failed"] += 1
-            counts["remaining"] -= 1
-            reporter.update(counts)
-    finally:
-        reporter.close()
-        # every result has been read or is abandoned: what Dask logs while shutting down
-        # (keys it can no longer gather after Ctrl-C) is noise
-        log = logging.getLogger("distributed")
-        level = log.level
-        log.setLevel(logging.CRITICAL)
-        try:
-            for fut in futures:
-                fut.cancel()
-            client.close()
-            if cluster is not None:
-                cluster.close()
-        finally:
-            log.setLevel(level)
-        collect(sweep)
-    return counts

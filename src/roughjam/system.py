@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from .model import Configuration, check_box
+from .model import Configuration, check_box, coincident_error
 from .neighbours import PairList
 from .result import LIST_FULL
 from .surfaces import Surface
@@ -123,10 +123,14 @@ class System:
 
         ``loop()`` runs on ``self.neighbours()`` and returns (status, pair count, scale);
         on LIST_FULL the list is rebuilt (enlarged) and the loop called again, resuming
-        from the state it left.  Returns the final status.
+        from the state it left.  Returns the final status.  Two particles at the same
+        centre raise a ValueError naming them (``model.coincident_error``).
         """
         while True:
-            status, count, scale = loop()
+            try:
+                status, count, scale = loop()
+            except ZeroDivisionError:
+                raise coincident_error(self.pos, self.L, self.order) from None
             self.plist.count, self.plist.scale = count, scale
             if status != LIST_FULL:
                 return status

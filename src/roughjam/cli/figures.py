@@ -1,9 +1,11 @@
 """``roughjam figures``: the paper's Figs. 2-6 from a results folder."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-from ..plots import write_figures
+from ..files import StorageError
+from ..plots import PlotError, existing_figures, write_figures
 from .usage import UsageError
 
 
@@ -13,6 +15,7 @@ def add_parser(sub):
                    help="folder with results.csv and the packing files")
     p.add_argument("-o", "--output", type=Path, metavar="FIGURES_FOLDER",
                    help="folder for fig2..fig6 .png/.pdf (default RESULTS_FOLDER/figures)")
+    p.add_argument("--overwrite", action="store_true", help="replace figures already there")
     return p
 
 
@@ -26,8 +29,17 @@ def run(args) -> int:
     out = args.output if args.output is not None else results / "figures"
     if out.exists() and not out.is_dir():
         raise UsageError(f"--output must be a folder ({out} is a file)")
-    out.mkdir(parents=True, exist_ok=True)
-    files, messages = write_figures(results, out)
+    there = existing_figures(out) if out.is_dir() else []
+    if there and not args.overwrite:
+        raise UsageError(f"{there[0]} exists; pass --overwrite to replace the figures in {out}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        files, messages = write_figures(results, out)
+    except PlotError as e:
+        raise UsageError(str(e)) from None
+    except (StorageError, OSError) as e:
+        print(f"roughjam: error: {e}", file=sys.stderr)
+        return 1
     for line in [str(f) for f in files] + messages:
         print(line)
     return 0

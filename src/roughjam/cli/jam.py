@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from ..surfaces import PROFILES, surface_class
@@ -34,6 +35,7 @@ def add_parser(sub):
     p.add_argument("--minimiser", default="fire",
                    help="fire (the paper's, default) or lbfgs (L-BFGS, finished by FIRE)")
     p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     return p
 
@@ -68,16 +70,19 @@ def text_summary(s: dict) -> str:
     lines.append(f"  {s['steps']} steps, {s['flips']} flips, {work}, {s['wall_time']:.2f} s")
     lines += [f"  warning: {w}" for w in s["warnings"]]
     if s.get("file"):
-        lines.append(f"  written to {s['file']}")
+        lines.append(f"  output: {s['file']}")
     return "\n".join(lines)
 
 
 def run(args) -> int:
+    from ..files import StorageError
     from ..fire import FireParams
-    from ..protocol import JamParams, jam
+    from ..protocol import JamParams, check_jam, jam
     from ..storage import save_packing
 
     check_output(args.output)
+    if args.output is not None and args.output.exists() and not args.overwrite:
+        raise UsageError(f"--output {args.output} exists; pass --overwrite to replace it")
     try:
         surface = surface_from_args(args)
         params = JamParams(N=args.N, radius_small=args.radius_small,
@@ -85,8 +90,7 @@ def run(args) -> int:
                            rattler_threshold=args.rattler_threshold,
                            stop_below_window=not args.minimise_fully,
                            minimiser=args.minimiser)
-        if args.seed < 0:
-            raise ValueError(f"seed must be an integer >= 0 (got {args.seed})")
+        check_jam(surface, params, args.seed)
     except ValueError as e:
         raise UsageError(str(e)) from None
     progress = JamProgress()
@@ -96,7 +100,13 @@ def run(args) -> int:
         progress.close()
     summary = packing.summary()
     if args.output is not None:
-        summary["file"] = str(save_packing(args.output, packing))
+        summary["file"] = str(args.output)
     shown = dict(summary, surface=surface.to_attrs())
-    print(json.dumps(summary) if args.json else text_summary(shown))
+    print(json.dumps(summary) if args.json else text_summary(shown), flush=True)
+    if args.output is not None:         # after the summary: a failed write loses no result
+        try:
+            save_packing(args.output, packing, overwrite=args.overwrite)
+        except (StorageError, FileExistsError) as e:
+            print(f"roughjam: error: {e}", file=sys.stderr)
+            return 1
     return 0 if packing.jammed else 1

@@ -4,7 +4,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..sweep import SweepError, execute, load_sweep
+from ..files import StorageError
+from ..sweep import SweepError, SweepStopped, execute, load_sweep
 from .usage import UsageError
 from .progress import SweepBar
 
@@ -15,20 +16,30 @@ def add_parser(sub):
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
                                        "cluster with one worker process per core)")
     p.add_argument("--workers", type=int, help="worker processes of the local cluster")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to wait for --scheduler (default 10)")
     return p
 
 
 def run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be an integer >= 1 (got {args.workers})")
+    if not 0 < args.connect_timeout <= 3600:
+        raise UsageError(f"--connect-timeout must be in (0, 3600] seconds (got {args.connect_timeout})")
     try:
         sweep = load_sweep(args.file)
     except SweepError as e:
         raise UsageError(f"{args.file}: {e}") from None
+    if sweep.duplicates:
+        print(f"roughjam sweep: {sweep.duplicates} repeated grid point(s) merged: each point "
+              "is run and counted once", file=sys.stderr)
     try:
-        counts = execute(sweep, args.scheduler, args.workers, SweepBar())
+        counts = execute(sweep, args.scheduler, args.workers, SweepBar(), args.connect_timeout)
     except SweepError as e:
         raise UsageError(f"{args.file}: {e}") from None
+    except (SweepStopped, StorageError) as e:
+        print(f"roughjam sweep: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"roughjam sweep: interrupted; finished jams are kept in {sweep.output}, "
               "run the same command to continue", file=sys.stderr)

@@ -12,6 +12,21 @@ from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+MAX_F = 2.0     # the largest roughness amplitude max |f| the model is run with
+
+
+def check_amplitude(surface, parameter: str = "mu") -> None:
+    """Refuse a surface whose amplitude max f reaches ``MAX_F``, naming ``parameter``.
+
+    The paper's grids reach max f = 1.54 (n = 10, mu = 10, eps = 0.01), far outside the
+    perturbative range (max f << 1, for which the model warns beyond 0.1); a pair of
+    such particles interacts out to (R_i + R_j)(1 + max f), which MAX_F keeps finite.
+    """
+    if not surface.max_f < MAX_F:
+        raise ValueError(f"{parameter} must give a roughness amplitude max f < {MAX_F} "
+                         f"(got {parameter} = {getattr(surface, parameter)!r}, "
+                         f"max f = {surface.max_f:.3g})")
+
 
 @runtime_checkable
 class Surface(Protocol):

@@ -10,6 +10,7 @@ import numba as nb
 import numpy as np
 
 from .. import checks
+from .base import check_amplitude
 
 SineParams = namedtuple("SineParams", "n mu_over_n mu mu_n")
 SineParams.__doc__ = "Kernel parameters of the sine profile."
@@ -39,11 +40,12 @@ class SineSurface:
 
     profile: ClassVar[str] = "sine"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float}
-    CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, even=True),
+    CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, hi=2**53, even=True),
                               "mu": checks.number(lo=0.0)}
 
     def __post_init__(self):
         checks.validate(self)
+        check_amplitude(self)
 
     @property
     def params(self) -> SineParams:
@@ -68,7 +70,7 @@ class SineSurface:
 
     @property
     def name(self) -> str:
-        return f"sine_n{self.n}_mu{self.mu:g}"
+        return f"sine_n{self.n}_mu{checks.token(self.mu)}"
 
     def f(self, theta):
         """Vectorised f(theta), f'(theta), f''(theta)."""

@@ -10,6 +10,7 @@ import numba as nb
 import numpy as np
 
 from .. import checks
+from .base import check_amplitude
 
 TriangleParams = namedtuple("TriangleParams", "k mu eps inv_eps mu_over_k mu_k")
 TriangleParams.__doc__ = "Kernel parameters of the triangle profile, k = n / 2 pi."
@@ -63,7 +64,7 @@ class TriangleSurface:
     Attributes:
         n: even, >= 2; f has period 2 pi/n, i.e. n asperities around the particle.
         mu: effective friction coefficient, max |f'|; finite, >= 0 (0 = smooth disks).
-        eps: smoothing of the triangle's corners, in (0, 1/4].
+        eps: smoothing of the triangle's corners, in [1e-9, 1/4].
     """
 
     n: int = 10000
@@ -72,12 +73,13 @@ class TriangleSurface:
 
     profile: ClassVar[str] = "triangle"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float, "eps": float}
-    CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, even=True),
+    CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, hi=2**53, even=True),
                               "mu": checks.number(lo=0.0),
-                              "eps": checks.number(lo=0.0, hi=0.25, lo_open=True)}
+                              "eps": checks.number(lo=1e-9, hi=0.25)}
 
     def __post_init__(self):
         checks.validate(self)
+        check_amplitude(self)
 
     @property
     def params(self) -> TriangleParams:
@@ -105,7 +107,7 @@ class TriangleSurface:
 
     @property
     def name(self) -> str:
-        return f"n{self.n}_mu{self.mu:g}_eps{self.eps:g}"
+        return f"n{self.n}_mu{checks.token(self.mu)}_eps{checks.token(self.eps)}"
 
     def f(self, theta):
         """Vectorised f(theta), f'(theta), f''(theta)."""
