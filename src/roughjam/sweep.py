@@ -383,8 +383,8 @@ def store_lock(output: Path):
     so a killed sweep leaves none behind.
     """
     path = output / ".lock"
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:            # held read-only, so that the folder can still be remounted read-only
+        fd = os.open(path, os.O_RDONLY | os.O_CREAT, 0o666)
     except OSError as e:
         raise SweepError(f"output folder {output} cannot be locked ({e.strerror})") from None
     try:
@@ -397,8 +397,7 @@ def store_lock(output: Path):
             raise SweepError(f"another sweep (process {holder}) is running on {output}; "
                              "wait for it or use another output folder") from None
         with contextlib.suppress(OSError):
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            path.write_text(f"{os.getpid()}\n")
         yield
     finally:
         os.close(fd)
