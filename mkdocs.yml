@@ -17,6 +17,7 @@ nav:
   - Minimisers: minimisers.md
   - Packing files: file-format.md
   - Sweeps: sweeps.md
+  - Drawing and export: drawing.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
   - Adding a surface: adding-a-surface.md

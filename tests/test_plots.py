@@ -16,6 +16,9 @@ from roughjam.storage import save_packing
 POINTS = [(10000, mu, eps, (0, 1)) for eps in (0.25, 0.1, 0.01) for mu in (0.1, 1.0)]
 POINTS += [(10000, 4.0, 0.01, (0, 1)), (10, 0.1, 0.1, (0,)), (10, 1.0, 0.1, (0,))]
 FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6")
+# example packings: at n = 10^4 the smallest, middle and largest mu; at n = 10 mu closest to 1
+PICTURES = ("packing_n10000_mu0.1_eps0.1", "packing_n10000_mu1_eps0.1",
+            "packing_n10000_mu4_eps0.01", "packing_n10_mu1_eps0.1")
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +63,9 @@ def check_files(folder, names):
 def test_full_sweep_draws_every_figure(sweep, tmp_path):
     files, messages = write_figures(sweep[0], tmp_path)
     assert messages == []
-    assert [f.name for f in files] == [f"{n}.{e}" for n in FIGURES for e in ("png", "pdf")]
-    check_files(tmp_path, FIGURES)
+    assert [f.name for f in files] == [f"{n}.{e}" for n in FIGURES + PICTURES
+                                       for e in ("png", "pdf")]
+    check_files(tmp_path, FIGURES + PICTURES)
 
 
 def test_folder_without_n10000_reports_missing_figures(sweep, tmp_path):
@@ -134,7 +138,11 @@ def test_cli_figures(sweep, tmp_path, capsys):
     out = tmp_path / "new" / "figs"
     assert main(["figures", str(sweep[0]), "-o", str(out)]) == 0
     printed = capsys.readouterr().out.split()
-    assert printed == [str(out / f"{n}.{e}") for n in FIGURES for e in ("png", "pdf")]
+    assert printed == [str(out / f"{n}.{e}") for n in FIGURES + PICTURES for e in ("png", "pdf")]
+    assert main(["figures", str(sweep[0]), "-o", str(out)]) == 2       # never overwritten unasked
+    assert "--overwrite" in capsys.readouterr().err
+    assert main(["figures", str(sweep[0]), "-o", str(out), "--overwrite"]) == 0
+    capsys.readouterr()
     assert main(["figures", str(tmp_path / "nowhere")]) == 2
     assert "nowhere" in capsys.readouterr().err
     assert main(["figures", str(tmp_path)]) == 2

@@ -1,6 +1,7 @@
 """Atomic file writes: every file the project writes goes through ``atomic_write``."""
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import shutil
@@ -27,17 +28,17 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
-                 overwrite: bool = True, size: int = 0) -> Path:
-    """Create ``path`` by ``write(tmp)`` on a temporary file in the same folder.
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, overwrite: bool = True, size: int = 0):
+    """Yield a temporary path in the folder of ``path``; on success it becomes ``path``.
 
-    The temporary file gets the permissions a new file would (0666 less the umask),
-    is fsynced and renamed into place, and the folder is fsynced, so a reader sees
-    either the old file or the complete new one.  With ``size`` (the bytes to be
-    written) the free space is checked first.  Any OSError becomes a StorageError
-    naming the path and the cause; on any error the temporary file is removed and the
-    earlier file is kept.  With ``overwrite`` False an existing ``path`` raises
-    FileExistsError before anything is written.
+    The temporary file gets the permissions a new file would (0666 less the umask); on
+    leaving the block it is fsynced and renamed into place and the folder is fsynced,
+    so a reader sees either the old file or the complete new one.  With ``size`` (the
+    bytes to be written) the free space is checked first.  Any OSError becomes a
+    StorageError naming the path and the cause; on any error the temporary file is
+    removed and the earlier file kept.  With ``overwrite`` False an existing ``path``
+    raises FileExistsError (also if it appears meanwhile: the rename is a link).
     """
     path = Path(path)
     if not overwrite and path.exists():
@@ -51,13 +52,13 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
         raise StorageError(path, e.strerror or str(e), e.errno) from None
     try:
         os.chmod(tmp, 0o666 & ~_umask())
-        write(Path(tmp))
+        yield Path(tmp)
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         if overwrite:
             os.replace(tmp, path)
         else:
-            os.link(tmp, path)          # fails if path appeared meanwhile
+            os.link(tmp, path)
             os.unlink(tmp)
         dir_fd = os.open(path.parent, os.O_RDONLY)
         try:
@@ -65,7 +66,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
         finally:
             os.close(dir_fd)
     except FileExistsError:
-        Path(tmp).unlink(missing_ok=True)
+        _remove(tmp)
         raise
     except OSError as e:
         _remove(tmp)
@@ -75,7 +76,14 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
     except BaseException:
         _remove(tmp)
         raise
-    return path
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
+                 overwrite: bool = True, size: int = 0) -> Path:
+    """Create ``path`` by ``write(tmp)`` on a temporary file (``atomic_path``)."""
+    with atomic_path(path, overwrite, size) as tmp:
+        write(tmp)
+    return Path(path)
 
 
 def _remove(tmp: str) -> None:

@@ -12,6 +12,8 @@ point is the mean over seeds with its standard error as the error bar.
     fig5  CDFs of |f_t/(mu f_n)| at n = 10^4 for eps = 0.25, 0.1, 0.01, and of
           |f_t/f_n| at eps = 0.01, one curve per mu
     fig6  n_m against z_J at n = 10^4, one marker set per eps, with n_m = z_J - 3
+    packing_<surface name>  pictures of example packings (``draw.example_points``: on
+          the paper's grid n = 10^4 at mu = 0.01, 1, 10 and n = 10 at mu = 1)
 
 A figure whose data are missing is not drawn; a message says which sweep points
 it needs.  Points at mu = 0 do not appear on the log mu axes.  Figures are
@@ -30,6 +32,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from .analysis import measurement_error
+from .draw import draw_packing, example_figures  # noqa: F401  (draw_packing re-exported)
 from .files import atomic_write
 from .surfaces import TriangleSurface
 
@@ -312,8 +315,9 @@ FIGURES = ("fig2", "fig3", "fig4", "fig5", "fig6")
 
 def existing_figures(out_dir: str | os.PathLike) -> list[Path]:
     """The figure files that ``write_figures`` would replace in ``out_dir``."""
-    return [p for name in FIGURES for p in (Path(out_dir) / f"{name}.png",
-                                            Path(out_dir) / f"{name}.pdf") if p.exists()]
+    out = Path(out_dir)
+    named = [p for name in FIGURES for p in (out / f"{name}.png", out / f"{name}.pdf")]
+    return [p for p in named if p.exists()] + sorted(out.glob("packing_*.p[nd][gf]"))
 
 
 def write_figures(results_dir: str | os.PathLike,
@@ -331,7 +335,7 @@ def write_figures(results_dir: str | os.PathLike,
         messages += notes
         if fig is not None:
             files += save(fig, out_dir, name)
-    return files, messages
+    return files + example_figures(results_dir, out_dir, triangles(df)), messages
 
 
 def make_figures(results_dir: str | os.PathLike, out_dir: str | os.PathLike) -> list[str]:

@@ -221,8 +221,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         lbfgs: L-BFGS's parameters (used only with ``params.minimiser`` "lbfgs").
         progress: called after every step with a dict (phi, energy_per_particle, dphi,
             flips, steps, iterations).
-        observer: called as ``observer(event, config, info)`` with event "start" (the
-            relaxed random start), "step", "flip" and "end", for trajectories.
+        observer: called as ``observer(event, config, info)``, for trajectories: at
+            "start" (the relaxed random start), after every step's minimisation ("step"),
+            at each flip of dphi after that step ("flip") and at the end ("end", with the
+            status in info); info holds phi, energy_per_particle, step and flips.
     """
     seed = check_jam(surface, params, seed, fire)
     t0 = time.perf_counter()
@@ -235,19 +237,19 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     phi, dphi = system.phi, params.dphi
     floor = params.v_low * params.N if params.stop_below_window else 0.0
 
-    def notify(event, e):
+    def notify(event, energy, **extra):
         if observer is not None:
-            observer(event, system.config, dict(phi=phi, energy_per_particle=e, step=steps,
-                                                flips=flips))
+            observer(event, system.config, dict(phi=system.phi, energy_per_particle=energy /
+                                                params.N, step=steps, flips=flips, **extra))
 
     def end(status, reason=""):
+        notify("end", res.energy, status=status)
         config = system.config
         analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
         if analysis is not None and analysis.measurements.n_rattlers == params.N:
             status, reason, analysis = "failed", (
                 f"every particle is a rattler (fewer than rattler_threshold = "
                 f"{params.rattler_threshold} contacts): no contact network at phi={phi:.6f}"), None
-        notify("end", analysis.measurements.energy_per_particle if analysis else math.nan)
         return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
                        work[0], work[1], steps, flips, time.perf_counter() - t0,
                        roughness_warnings(surface) + minimiser_warnings(surface, params))
@@ -259,7 +261,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
 
     if not res.converged:
         return end("failed", f"relaxing the random start: {minimiser.name} {res.message}")
-    notify("start", res.energy / params.N)
+    notify("start", res.energy)
     while True:
         if steps >= params.max_steps:
             return end("failed", f"step budget max_steps={params.max_steps} exhausted at phi={phi:.6f}")
@@ -282,12 +284,12 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         if progress is not None:
             progress(dict(phi=phi, energy_per_particle=e, dphi=dphi, flips=flips, steps=steps,
                           iterations=step_iterations))
+        notify("step", res.energy)
         if params.v_low < e < params.v_high:
             return end("jammed")
-        notify("step", e)
         if (dphi > 0 and e >= params.v_low) or (dphi < 0 and e <= params.v_low):
             dphi = -dphi / 2
             flips += 1
-            notify("flip", e)
+            notify("flip", res.energy)
             if abs(dphi) < params.dphi_min:
                 return end("failed", f"|dphi| fell below dphi_min={params.dphi_min:g} at phi={phi:.12f}")

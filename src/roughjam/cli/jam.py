@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..surfaces import PROFILES, surface_class
 from .usage import UsageError
+from .export import add_trajectory_arguments, trajectory_observer
 from .paths import check_output
 from .progress import JamProgress
 
@@ -37,6 +38,7 @@ def add_parser(sub):
     p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    add_trajectory_arguments(p)
     return p
 
 
@@ -93,11 +95,17 @@ def run(args) -> int:
         check_jam(surface, params, args.seed)
     except ValueError as e:
         raise UsageError(str(e)) from None
+    observer = trajectory_observer(args, surface)
     progress = JamProgress()
     try:
-        packing = jam(surface, params, args.seed, FireParams(), progress)
+        packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer)
+    except StorageError as e:           # the trajectory could not be written
+        print(f"roughjam: error: {e}", file=sys.stderr)
+        return 1
     finally:
         progress.close()
+        if observer is not None:
+            observer.abandon()      # a jam that raised: no partial trajectory is left
     summary = packing.summary()
     if args.output is not None:
         summary["file"] = str(args.output)

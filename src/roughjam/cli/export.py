@@ -1,0 +1,103 @@
+"""``roughjam export`` (packings to GSD or extended XYZ) and ``roughjam jam --trajectory``.
+
+    roughjam export PACKING.h5 -o FILE.gsd|FILE.xyz
+    roughjam export SWEEP_FOLDER -o OUT_FOLDER [--format gsd|xyz]
+
+A sweep folder is one holding packings/*.h5; each packing becomes OUT_FOLDER/<name>.gsd
+(or .xyz).  Nothing is written when any target exists, unless --overwrite.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..export import FORMATS, GsdTrajectory
+from ..files import StorageError
+from .draw import check_target, read_packing
+from .usage import UsageError
+
+
+def add_parser(sub):
+    p = sub.add_parser("export", help="write packings as GSD (HOOMD, OVITO) or extended XYZ (ASE)")
+    p.add_argument("source", type=Path, metavar="PACKING.h5|SWEEP_FOLDER")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.gsd|FILE.xyz|FOLDER")
+    p.add_argument("--format", choices=FORMATS, default="gsd",
+                   help="file format for a sweep folder (default gsd)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing files")
+    return p
+
+
+def sweep_targets(source: Path, out: Path, fmt: str, overwrite: bool) -> list[tuple[Path, Path]]:
+    """(packing, target) for every packings/*.h5 of a sweep folder; the checks of ``run``."""
+    files = sorted((source / "packings").glob("*.h5"))
+    if not files:
+        raise UsageError(f"{source} is a folder without packings/*.h5 (not a sweep folder)")
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--output must be a folder for a sweep folder ({out} is a file)")
+    if not out.parent.is_dir():
+        raise UsageError(f"--output must be in an existing folder ({out.parent})")
+    pairs = [(f, out / f"{f.stem}.{fmt}") for f in files]
+    taken = [t for _, t in pairs if t.exists()]
+    if taken and not overwrite:
+        raise UsageError(f"{len(taken)} of the {len(pairs)} files exist in {out}, e.g. "
+                         f"{taken[0].name} (pass --overwrite to replace them)")
+    return pairs
+
+
+def needs(fmt: str) -> None:
+    """Reject a format whose package (gsd or ase) is not installed, in one line."""
+    from importlib.util import find_spec
+
+    package = {"gsd": "gsd", "xyz": "ase"}[fmt]
+    if find_spec(package) is None:
+        raise UsageError(f".{fmt} files need the {package} package "
+                         "(pip install 'roughjam[export]')")
+
+
+def run(args) -> int:
+    from ..export import export
+
+    source, out = args.source, args.output
+    if source.is_dir():
+        pairs = sweep_targets(source, out, args.format, args.overwrite)
+        needs(args.format)
+        packings = [(read_packing(f), t) for f, t in pairs]   # all readable before any write
+    else:
+        if not source.exists():
+            raise UsageError(f"packing file {source} does not exist")
+        needs(check_target(out, FORMATS, args.overwrite))
+        packings = [(read_packing(source), out)]
+    try:
+        if source.is_dir():
+            out.mkdir(exist_ok=True)
+        for packing, target in packings:
+            print(export(packing, target))
+    except StorageError as e:
+        print(f"roughjam: error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+# ---------------------------------------------------------------- roughjam jam --trajectory
+
+
+def add_trajectory_arguments(p) -> None:
+    """--trajectory FILE.gsd and --every K for ``roughjam jam``."""
+    p.add_argument("--trajectory", type=Path, metavar="FILE.gsd",
+                   help="write the approach to jamming as GSD frames (see docs/drawing.md)")
+    p.add_argument("--every", type=int, default=None, metavar="K",
+                   help="with --trajectory: a frame every K compression steps, besides every "
+                        "flip (default 100)")
+
+
+def trajectory_observer(args, surface) -> GsdTrajectory | None:
+    """The observer for ``protocol.jam`` that ``--trajectory`` asks for (checked here)."""
+    if args.trajectory is None:
+        if args.every is not None:
+            raise UsageError("--every needs --trajectory FILE.gsd")
+        return None
+    needs(check_target(args.trajectory, ("gsd",), None, "--trajectory"))
+    try:
+        return GsdTrajectory(args.trajectory, 100 if args.every is None else args.every, surface)
+    except ValueError as e:
+        raise UsageError(f"--{e}") from None

@@ -1,0 +1,240 @@
+"""Packings and jamming trajectories in files that OVITO, HOOMD's GSD and ASE read.
+
+GSD (``gsd.hoomd``, HOOMD's schema, single precision as HOOMD writes it):
+  configuration/dimensions = 2, configuration/box = (L, L, 0, 0, 0, 0)  (a 2D box)
+  particles/position    (N, 3) float32: wrapped x_i - L/2 (HOOMD's box is centred), z = 0
+  particles/orientation (N, 4) float32: (cos(u_i/2), 0, 0, sin(u_i/2)), rotation by u_i about z
+  particles/diameter    (N,) float32: 2 R_i
+  particles/types = ["S", "L"], particles/typeid: 1 for R_i > min R (large), else 0
+  bonds/types = ["contact", "mobilised"], bonds/group (C, 2) uint32: the pairs (i, j) in
+      contact, bonds/typeid 1 for a fully mobilised contact
+  log/roughjam/...  float64: the surface's parameters (``Surface.to_attrs``), max_f and
+      profile_id (0 triangle, 1 sine), seed, status (0 jammed,
+      1 failed), phi, every measurement of a jammed packing, the exact angles u_i
+      (log/particles/roughjam/angle, float64) and the contact forces
+      (log/roughjam/contacts/f_n, f_t, float64, in bond order).
+
+Extended XYZ (``ase.io.write``, format "extxyz"): Lattice (L, L, 0 rows), pbc="T T F",
+columns type (S or L: the first, species-like column), pos (x_i in [0, L), z = 0),
+radius (R_i), angle (u_i), rattler; the surface and measurements as comment-line keys.
+ASE cannot hold "S" and "L" as chemical symbols, so it reads them into the array "type"
+with every chemical symbol "X"; OVITO reads the column "type" as its particle types.
+
+``GsdTrajectory`` is an observer for ``protocol.jam`` that writes a frame at the start,
+every ``every`` compression steps, at every flip of dphi and at the end.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .files import atomic_path
+from .model import Configuration, contacts
+from .protocol import Packing
+from .surfaces import PROFILES
+
+TYPES = ("S", "L")
+BOND_TYPES = ("contact", "mobilised")
+FORMATS = ("gsd", "xyz")
+EVENTS = ("start", "step", "flip", "end")
+MEASURED = ("phi_J", "z_J", "n_m", "n_rattlers", "n_contacts", "n_mobilised", "pressure",
+            "energy_per_particle", "max_residual")
+
+
+# ---------------------------------------------------------------- the surface (engine calls)
+
+
+def surface_record(surface) -> dict:
+    """The surface's numeric parameters (``Surface.to_attrs``), max f and profile_id, the
+    profile's index in ``surfaces.PROFILES`` (0 triangle, 1 sine), for GSD's numeric log."""
+    attrs = surface.to_attrs()
+    profile = attrs.pop("profile")
+    return dict(attrs, max_f=float(surface.max_f), profile_id=list(PROFILES).index(profile))
+
+
+def current_contacts(config: Configuration, surface):
+    """The contacts (h_ij < 0) of a configuration (``model.contacts``)."""
+    return contacts(config, surface)
+
+
+# ---------------------------------------------------------------- GSD
+
+
+def typeid(radii: np.ndarray) -> np.ndarray:
+    """0 (S) for the smallest radius, 1 (L) for the others."""
+    return (radii > radii.min()).astype(np.uint32)
+
+
+def quaternion(angles: np.ndarray) -> np.ndarray:
+    """(N, 4) unit quaternions (w, x, y, z) of rotations by u_i about the z axis."""
+    q = np.zeros((len(angles), 4))
+    q[:, 0] = np.cos(0.5 * angles)
+    q[:, 3] = np.sin(0.5 * angles)
+    return q
+
+
+def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = None):
+    """One ``gsd.hoomd.Frame`` of a configuration; ``ct`` (model.Contacts) become bonds."""
+    import gsd.hoomd
+
+    L = config.box_length
+    frame = gsd.hoomd.Frame()
+    frame.configuration.step = int(step)
+    frame.configuration.dimensions = 2
+    frame.configuration.box = [L, L, 0.0, 0.0, 0.0, 0.0]
+    p = frame.particles
+    p.N = config.N
+    p.types = list(TYPES)
+    p.typeid = typeid(config.radii)
+    p.position = np.c_[np.mod(config.positions, L) - 0.5 * L, np.zeros(config.N)]
+    p.orientation = quaternion(config.angles)
+    p.diameter = 2.0 * config.radii
+    if ct is not None:
+        frame.bonds.N = len(ct)
+        frame.bonds.types = list(BOND_TYPES)
+        frame.bonds.typeid = ct.mobilised.astype(np.uint32)
+        frame.bonds.group = np.c_[ct.i, ct.j].astype(np.uint32)
+    frame.log = {"particles/roughjam/angle": np.asarray(config.angles, dtype=np.float64)}
+    if ct is not None:
+        frame.log["roughjam/contacts/f_n"] = np.ascontiguousarray(ct.f_n, dtype=np.float64)
+        frame.log["roughjam/contacts/f_t"] = np.ascontiguousarray(ct.f_t, dtype=np.float64)
+    for k, v in (log or {}).items():
+        frame.log[f"roughjam/{k}"] = np.atleast_1d(np.asarray(v, dtype=np.float64))
+    return frame
+
+
+def packing_log(packing: Packing) -> dict:
+    """The surface, seed, status and measurements of a packing, as numbers."""
+    out = surface_record(packing.surface)
+    out.update(seed=packing.seed, status=0 if packing.jammed else 1, phi=packing.config.phi,
+               steps=packing.steps, flips=packing.flips)
+    if packing.analysis is not None:
+        m = packing.analysis.measurements.to_dict()
+        out.update({k: m[k] for k in MEASURED})
+    return out
+
+
+def write_gsd(packing: Packing, path: str | os.PathLike) -> Path:
+    """Write one packing as a one-frame GSD file (HOOMD schema), atomically."""
+    import gsd.hoomd
+
+    ct = packing.analysis.contacts if packing.analysis is not None else None
+    frame = gsd_frame(packing.config, packing.steps, ct, packing_log(packing))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        with gsd.hoomd.open(tmp, mode="w") as f:
+            f.append(frame)
+    return path
+
+
+# ---------------------------------------------------------------- extended XYZ
+
+
+def xyz_atoms(packing: Packing):
+    """An ``ase.Atoms`` of a packing with the arrays type, radius, angle, rattler."""
+    from ase import Atoms
+
+    c = packing.config
+    L = c.box_length
+    atoms = Atoms(numbers=np.zeros(c.N, dtype=int),
+                  positions=np.c_[np.mod(c.positions, L), np.zeros(c.N)],
+                  cell=[[L, 0, 0], [0, L, 0], [0, 0, 0]], pbc=[True, True, False])
+    atoms.new_array("type", np.array(TYPES)[typeid(c.radii)])
+    atoms.new_array("radius", np.asarray(c.radii, dtype=np.float64))
+    atoms.new_array("angle", np.asarray(c.angles, dtype=np.float64))
+    rattler = (packing.analysis.rattler if packing.analysis is not None
+               else np.zeros(c.N, dtype=bool))
+    atoms.new_array("rattler", rattler.astype(bool))
+    atoms.info.update(packing_log(packing))
+    atoms.info["status"] = packing.status
+    atoms.info["profile"] = packing.surface.profile
+    return atoms
+
+
+def write_xyz(packing: Packing, path: str | os.PathLike) -> Path:
+    """Write one packing as extended XYZ through ASE, atomically."""
+    import ase.io
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        ase.io.write(tmp, xyz_atoms(packing), format="extxyz",
+                     columns=["type", "positions", "radius", "angle", "rattler"])
+    return path
+
+
+def export(packing: Packing, path: str | os.PathLike) -> Path:
+    """Write ``packing`` in the format of the extension of ``path`` (.gsd or .xyz)."""
+    fmt = Path(path).suffix[1:].lower()
+    if fmt not in FORMATS:
+        raise ValueError(f"output extension must be .gsd or .xyz (got {Path(path).name!r})")
+    return (write_gsd if fmt == "gsd" else write_xyz)(packing, path)
+
+
+# ---------------------------------------------------------------- trajectories
+
+
+class GsdTrajectory:
+    """Observer for ``protocol.jam`` writing the approach to jamming as a GSD file.
+
+    A frame is written at "start" (the relaxed random start), at every "step"
+    whose number is a multiple of ``every``, at every "flip" (unless that step's
+    frame was just written) and at "end", so a jam of S steps with F flips gives
+    2 + |{s <= S : s % every == 0 or dphi flips at s}| frames.  Each frame's log
+    holds phi, energy_per_particle, step, flips and the event (0 start, 1 step,
+    2 flip, 3 end); with a ``surface`` the current contacts are the bonds.
+
+    The file is written under a temporary name and renamed into place at "end"
+    (or by ``close``), so an interrupted jam leaves no trajectory behind.
+    """
+
+    def __init__(self, path: str | os.PathLike, every: int = 1, surface=None):
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise ValueError(f"every must be an integer >= 1 (got {every!r})")
+        self.path, self.every, self.surface = Path(path), int(every), surface
+        self.frames = 0
+        self._last_step = None
+        self._open = None          # ExitStack holding the temporary file and the GSD writer
+        self._file = None
+
+    def __call__(self, event: str, config: Configuration, info: dict) -> None:
+        if event not in EVENTS:
+            raise ValueError(f"event must be one of {', '.join(EVENTS)} (got {event!r})")
+        step = int(info.get("step", 0))
+        if event == "step" and step % self.every:
+            return
+        if event == "flip" and self._last_step == step:
+            return
+        self._write(event, config, info, step)
+        if event == "end":
+            self.close()
+
+    def _write(self, event, config, info, step) -> None:
+        import gsd.hoomd
+
+        if self._file is None:
+            self._open = contextlib.ExitStack()
+            tmp = self._open.enter_context(atomic_path(self.path))
+            self._file = self._open.enter_context(gsd.hoomd.open(tmp, mode="w"))
+        ct = current_contacts(config, self.surface) if self.surface is not None else None
+        log = dict(phi=info.get("phi", config.phi),
+                   energy_per_particle=info.get("energy_per_particle", np.nan),
+                   step=step, flips=info.get("flips", 0), event=EVENTS.index(event))
+        self._file.append(gsd_frame(config, step, ct, log))
+        self._last_step = step
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file and rename it into place (nothing happens if no frame was written)."""
+        if self._open is not None:
+            self._open.close()
+        self._open = self._file = None
+
+    def abandon(self) -> None:
+        """Close and delete the temporary file (an interrupted jam); no-op once closed."""
+        if self._open is not None:
+            err = KeyboardInterrupt()
+            self._open.__exit__(type(err), err, None)
+        self._open = self._file = None
