@@ -77,3 +77,16 @@ def test_cli_bad_profile_exits_2(args, word, capsys):
     assert main(["jam", "--N", "8", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and word in err[0]
+
+
+def test_progress_on_a_terminal_shows_elapsed_time_and_phi_on_its_gauge(monkeypatch, capsys):
+    from roughjam.cli.progress import JamProgress, phi_gauge
+
+    assert phi_gauge(0.1, 0.1) == "[................::::]"
+    assert phi_gauge(0.86, 0.1) == "[####################]"
+    assert phi_gauge(0.95, 0.1).endswith(">")
+    progress = JamProgress(0.1)
+    progress.on = True
+    progress(dict(phi=0.5, energy_per_particle=1e-17, dphi=-5e-5, flips=2))
+    err = capsys.readouterr().err
+    assert " s  phi 0.500000 [###########" in err and "|dphi| 5.0e-05  flips 2" in err

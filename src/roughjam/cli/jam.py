@@ -96,7 +96,7 @@ def run(args) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     observer = trajectory_observer(args, surface)
-    progress = JamProgress()
+    progress = JamProgress(params.phi_start)
     try:
         packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer)
     except StorageError as e:           # the trajectory could not be written

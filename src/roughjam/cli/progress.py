@@ -5,19 +5,36 @@ import sys
 import time
 
 
-class JamProgress:
-    """One status line for a jam: phi, V/N, dphi and flips."""
+PHI_RANGE = (0.70, 0.86)     # where jamming is expected: rough disks near 0.75, smooth 0.84
+BAR = 20
 
-    def __init__(self):
+
+def phi_gauge(phi: float, start: float, top: float = PHI_RANGE[1]) -> str:
+    """A bar of phi from ``start`` to ``top``, the expected range of phi_J marked with ':'."""
+    frac = (phi - start) / (top - start)
+    filled = max(0, min(BAR, round(frac * BAR)))
+    lo = round((PHI_RANGE[0] - start) / (top - start) * BAR)
+    cells = ["#" if k < filled else (":" if k >= lo else ".") for k in range(BAR)]
+    return "[" + "".join(cells) + ("]" if frac <= 1 else ">")
+
+
+class JamProgress:
+    """One status line for a jam: elapsed time, phi on a gauge from phi_start to the
+    expected jamming range, V/N, the resolution |dphi| and the flips."""
+
+    def __init__(self, phi_start: float = 0.1):
         self.on = sys.stderr.isatty()
         self.last = 0.0
+        self.t0 = time.monotonic()
+        self.start = phi_start
 
     def __call__(self, s: dict) -> None:
         now = time.monotonic()
         if self.on and now - self.last > 0.1:
             self.last = now
-            sys.stderr.write(f"\rphi={s['phi']:.8f}  V/N={s['energy_per_particle']:.3e}  "
-                             f"dphi={s['dphi']:+.3e}  flips={s['flips']}  \x1b[K")
+            sys.stderr.write(f"\r{now - self.t0:7.1f} s  phi {s['phi']:.6f} "
+                             f"{phi_gauge(s['phi'], self.start)}  V/N {s['energy_per_particle']:.1e}"
+                             f"  |dphi| {abs(s['dphi']):.1e}  flips {s['flips']}\x1b[K")
             sys.stderr.flush()
 
     def close(self):
