@@ -115,6 +115,17 @@ def test_jam_into_a_folder_turned_read_only_mid_run(disk):
     assert not (mnt / "p.h5").exists()
 
 
+def test_a_trajectory_that_cannot_be_written_loses_no_result(disk, tmp_path):
+    mnt, _ = disk
+    fill(mnt)
+    r = roughjam("jam", "--N", "16", "--mu", "0", "--trajectory", mnt / "t.gsd", "--every", "1",
+                 "-o", tmp_path / "p.h5", timeout=300)
+    assert r.returncode == 1 and "phi_J" in r.stdout
+    line = one_line(r.stderr)
+    assert "No space left on device" in line and "t.gsd" in line
+    assert rj.load_packing(tmp_path / "p.h5").jammed and no_part_files(mnt)
+
+
 def test_an_existing_file_is_never_overwritten_unasked(tmp_path):
     target = tmp_path / "notes.txt"
     target.write_text("someone's data")
@@ -343,6 +354,7 @@ def test_a_truncated_packing_is_refused_naming_the_file(results, tmp_path):
     victim.write_bytes(victim.read_bytes()[:5000])
     r = roughjam("figures", res, "-o", tmp_path / "figs")
     assert r.returncode == 2 and victim.name in one_line(r.stderr)
+    assert not list((tmp_path / "figs").glob("*"))       # nothing written before the refusal
 
 
 @pytest.mark.parametrize("text, word", [
@@ -402,6 +414,8 @@ def test_absurd_jam_parameters_are_one_line_before_any_work(args, word, tmp_path
     (SWEEP.replace("samples = {samples}", "samples = 100000000000000000"), "samples must be"),
     (SWEEP.replace("N = {N}", "N = 100000000000000000000"), "N must be"),
     (SWEEP.replace("mu = [0.0, 0.5]", "mu = 1e300"), "roughness amplitude"),
+    (SWEEP.replace("N = {N}", "N = 2") + "[protocol]\nphi_start = 0.5\n", "N must be large enough"),
+    (SWEEP.replace("[[grid]]", "[[grid]]\nprofile = [1]"), "profile must be one of"),
     (SWEEP.replace("samples = {samples}", "samples = 600000").replace(
         "mu = [0.0, 0.5]", "mu = [0.0, 0.5]"), "within 1000000 jams")])
 def test_absurd_sweeps_are_one_line_before_any_work(tmp_path, text, word):
@@ -426,6 +440,23 @@ def test_an_unreachable_scheduler_is_one_line_after_a_bounded_wait(tmp_path):
     r = roughjam("sweep", f, "--scheduler", address, "--connect-timeout", "2", timeout=120)
     assert r.returncode == 1 and address in one_line(r.stderr)
     assert time.monotonic() - t < 60
+
+
+def test_a_tls_scheduler_without_certificates_is_one_line(tmp_path):
+    f = sweep_file(tmp_path, tmp_path / "out", samples=1)
+    r = roughjam("sweep", f, "--scheduler", f"tls://127.0.0.1:{closed_port()}",
+                 "--connect-timeout", "2", timeout=120)
+    assert r.returncode == 1 and "tls://127.0.0.1" in one_line(r.stderr)
+
+
+def test_draw_refuses_an_absurd_resolution(results, tmp_path):
+    packing = sorted((results / "packings").glob("*.h5"))[0]
+    r = roughjam("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)
+    assert r.returncode == 2 and "--dpi must be" in one_line(r.stderr)
+
+
+def test_minus_zero_is_zero_in_names():
+    assert rj.TriangleSurface(10, -0.0, 0.1).name == rj.TriangleSurface(10, 0.0, 0.1).name
 
 
 def test_coincident_particles_are_named():

@@ -60,12 +60,8 @@ def number(lo: float | None = None, hi: float | None = None, lo_open: bool = Fal
             fail(name, allowed, v)
         if hi is not None and (v > hi or (hi_open and v == hi)):
             fail(name, allowed, v)
-        return v
+        return v + 0.0          # -0.0 is 0.0: one value, one file name
     return check
-
-
-def positive_integer() -> Check:
-    return integer(lo=1)
 
 
 def boolean(name, v):

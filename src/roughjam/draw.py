@@ -360,17 +360,14 @@ def example_rows(df, results_dir):
     return out
 
 
-def example_figures(results_dir, out_dir, df) -> list[Path]:
-    """Draw the example packings of a sweep as packing_n<n>_mu<mu>_eps<eps>.png/.pdf.
+def example_figures(packings, out_dir) -> list[Path]:
+    """Draw example packings (``plots.example_packings``) as packing_<surface name>.png/.pdf.
 
     Any sweep with a jammed rough packing gives at least one picture, so no
     missing-data message is needed (figs. 3-6 already report an empty sweep).
     """
-    from .storage import load_packing
-
     files = []
-    for row in example_rows(df, results_dir):
-        packing = load_packing(Path(results_dir) / row["file"])
+    for packing in packings:
         name = f"packing_{packing.surface.name}"
         ax = draw_packing(packing)
         for ext in ("png", "pdf"):

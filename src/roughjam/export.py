@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_path
+from .files import StorageError, atomic_path
 from .model import Configuration, contacts
 from .protocol import Packing
 from .surfaces import PROFILES
@@ -102,7 +102,8 @@ def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = 
         frame.log["roughjam/contacts/f_n"] = np.ascontiguousarray(ct.f_n, dtype=np.float64)
         frame.log["roughjam/contacts/f_t"] = np.ascontiguousarray(ct.f_t, dtype=np.float64)
     for k, v in (log or {}).items():
-        frame.log[f"roughjam/{k}"] = np.atleast_1d(np.asarray(v, dtype=np.float64))
+        exact = isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+        frame.log[f"roughjam/{k}"] = np.atleast_1d(np.asarray(v, np.int64 if exact else np.float64))
     return frame
 
 
@@ -187,7 +188,10 @@ class GsdTrajectory:
     2 flip, 3 end); with a ``surface`` the current contacts are the bonds.
 
     The file is written under a temporary name and renamed into place at "end"
-    (or by ``close``), so an interrupted jam leaves no trajectory behind.
+    (or by ``close``), so an interrupted jam leaves no trajectory behind.  A write that
+    fails (a full disk) never stops the jam: the trajectory is abandoned and ``error``
+    holds the StorageError to report.  As a context manager it closes the file on
+    success and abandons it on an exception.
     """
 
     def __init__(self, path: str | os.PathLike, every: int = 1, surface=None):
@@ -195,21 +199,36 @@ class GsdTrajectory:
             raise ValueError(f"every must be an integer >= 1 (got {every!r})")
         self.path, self.every, self.surface = Path(path), int(every), surface
         self.frames = 0
+        self.error = None
         self._last_step = None
         self._open = None          # ExitStack holding the temporary file and the GSD writer
         self._file = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, trace):
+        if kind is None:
+            self.close()
+        else:
+            self.abandon()
 
     def __call__(self, event: str, config: Configuration, info: dict) -> None:
         if event not in EVENTS:
             raise ValueError(f"event must be one of {', '.join(EVENTS)} (got {event!r})")
         step = int(info.get("step", 0))
-        if event == "step" and step % self.every:
+        if self.error is not None or (event == "step" and step % self.every):
             return
         if event == "flip" and self._last_step == step:
             return
-        self._write(event, config, info, step)
-        if event == "end":
-            self.close()
+        try:
+            self._write(event, config, info, step)
+            if event == "end":
+                self.close()
+        except OSError as e:
+            self.abandon()
+            self.error = e if isinstance(e, StorageError) else StorageError(
+                self.path, e.strerror or str(e), e.errno)
 
     def _write(self, event, config, info, step) -> None:
         import gsd.hoomd
@@ -236,5 +255,8 @@ class GsdTrajectory:
         """Close and delete the temporary file (an interrupted jam); no-op once closed."""
         if self._open is not None:
             err = KeyboardInterrupt()
-            self._open.__exit__(type(err), err, None)
+            try:
+                self._open.__exit__(type(err), err, None)
+            except BaseException:       # the interrupt handed back, or a failing close
+                pass
         self._open = self._file = None

@@ -1,4 +1,5 @@
-"""Atomic file writes: every file the project writes goes through ``atomic_write``."""
+"""Atomic file writes: every file the project writes goes through ``atomic_path`` (the
+results store's lock file, which holds only a process id, aside)."""
 from __future__ import annotations
 
 import contextlib
@@ -23,7 +24,16 @@ class StorageError(OSError):
 
 
 def _umask() -> int:
-    mask = os.umask(0)
+    """The process's umask, read from /proc where Linux shows it (setting and restoring
+    it, the portable way, races with other threads writing files meanwhile)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
     os.umask(mask)
     return mask
 
@@ -58,8 +68,7 @@ def atomic_path(path: str | os.PathLike, overwrite: bool = True, size: int = 0):
         if overwrite:
             os.replace(tmp, path)
         else:
-            os.link(tmp, path)
-            os.unlink(tmp)
+            _place_new(tmp, path)
         dir_fd = os.open(path.parent, os.O_RDONLY)
         try:
             os.fsync(dir_fd)
@@ -86,15 +95,27 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None],
     return Path(path)
 
 
+def _place_new(tmp: str, path: Path) -> None:
+    """Rename ``tmp`` to ``path`` unless ``path`` exists: a hard link, which fails if it does;
+    on a file system without hard links, a check and a rename (a narrow race)."""
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        raise
+    except OSError as e:
+        if e.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV,
+                           errno.EMLINK):
+            raise
+        if path.exists():
+            raise FileExistsError(f"{path} exists") from None
+        os.replace(tmp, path)
+        return
+    os.unlink(tmp)
+
+
 def _remove(tmp: str) -> None:
     """Remove a temporary file; on a read-only disk there may be nothing one can do."""
     try:
         Path(tmp).unlink(missing_ok=True)
     except OSError:
         pass
-
-
-def write_text(path: str | os.PathLike, text: str) -> Path:
-    """``atomic_write`` of a text file (UTF-8)."""
-    data = text.encode("utf-8")
-    return atomic_write(path, lambda tmp: tmp.write_bytes(data), size=len(data))

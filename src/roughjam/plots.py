@@ -32,7 +32,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from .analysis import measurement_error
-from .draw import draw_packing, example_figures  # noqa: F401  (draw_packing re-exported)
+from .draw import draw_packing, example_figures, example_rows  # noqa: F401  (re-exported)
 from .files import atomic_write
 from .surfaces import TriangleSurface
 
@@ -320,6 +320,16 @@ def existing_figures(out_dir: str | os.PathLike) -> list[Path]:
     return [p for p in named if p.exists()] + sorted(out.glob("packing_*.p[nd][gf]"))
 
 
+def example_packings(results_dir, rows: pd.DataFrame) -> list:
+    """The packings of ``draw.example_rows``, loaded (PlotError naming a file that fails)."""
+    from .storage import PackingFileError, load_packing
+
+    try:
+        return [load_packing(Path(results_dir) / r["file"]) for r in example_rows(rows, results_dir)]
+    except PackingFileError as e:
+        raise PlotError(str(e)) from None
+
+
 def write_figures(results_dir: str | os.PathLike,
                   out_dir: str | os.PathLike) -> tuple[list[Path], list[str]]:
     """Draw every figure that has data; return the files written and the messages.
@@ -330,12 +340,13 @@ def write_figures(results_dir: str | os.PathLike,
     drawn = [("fig2", (figure2(), [])), ("fig3", figure3(df)),
              ("fig4", figure4(df, results_dir)), ("fig5", figure5(df, results_dir)),
              ("fig6", figure6(df))]
+    examples = example_packings(results_dir, triangles(df))
     files, messages = [], []
     for name, (fig, notes) in drawn:
         messages += notes
         if fig is not None:
             files += save(fig, out_dir, name)
-    return files + example_figures(results_dir, out_dir, triangles(df)), messages
+    return files + example_figures(examples, out_dir), messages
 
 
 def make_figures(results_dir: str | os.PathLike, out_dir: str | os.PathLike) -> list[str]:

@@ -76,7 +76,7 @@ class JamParams:
         "N": checks.integer(lo=2, hi=MAX_N), "radius_small": checks.number(lo=1e-3, hi=1e3),
         "radius_large": checks.number(lo=1e-3, hi=1e3),
         "phi_start": checks.number(lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-        "dphi": checks.number(lo=0.0, lo_open=True), "v_low": checks.number(lo=0.0, lo_open=True),
+        "dphi": checks.number(lo=0.0, hi=0.5, lo_open=True), "v_low": checks.number(lo=0.0, lo_open=True),
         "v_high": checks.number(lo=0.0, lo_open=True),
         "dphi_min": checks.number(lo=0.0, lo_open=True), "max_steps": checks.integer(lo=1),
         "rattler_threshold": checks.integer(lo=0), "stop_below_window": checks.boolean,
@@ -171,13 +171,15 @@ def available_memory() -> int | None:
     return None
 
 
-def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams = FireParams()) -> int:
+def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams = FireParams(),
+              memory: bool = True) -> int:
     """Refuse, before any work, a jam that cannot run: ValueError naming the parameter.
 
     The seed must be an integer in [0, 2^63 - 1]; the random start's box must exceed twice
     the interaction range (2 R_max (1 + max f) + skin) for the minimum-image convention;
     the state must fit in the memory available (about ``BYTES_PER_PARTICLE`` per disk).
-    Returns the seed as an int.
+    Returns the seed as an int.  ``memory`` False leaves out the memory check (a sweep
+    makes it once, for its largest N).
     """
     seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
     rad = params.radii()
@@ -189,7 +191,7 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
                          f"range: N = {params.N} gives a box of side {L:.3g} at phi_start = "
                          f"{params.phi_start:g}, the range needs more than {reach:.3g} "
                          f"(max f = {surface.max_f:.3g}); use more disks or a smoother surface")
-    need, free = BYTES_PER_PARTICLE * params.N, available_memory()
+    need, free = BYTES_PER_PARTICLE * params.N, available_memory() if memory else None
     if free is not None and need > free:
         raise ValueError(f"N must fit in memory: N = {params.N} needs about {need / 1e9:.1f} GB, "
                          f"{free / 1e9:.1f} GB are available")
@@ -202,6 +204,11 @@ def random_start(params: JamParams, seed: int) -> Configuration:
     rad = params.radii()
     L = math.sqrt(math.pi * np.sum(rad**2) / params.phi_start)
     return Configuration(rng.random((params.N, 2)) * L, rng.uniform(0, 2 * np.pi, params.N), rad, L)
+
+
+def stage(result) -> str:
+    """Which minimiser a result's status is from: FIRE, unless L-BFGS stopped alone."""
+    return "lbfgs" if result.lbfgs_evaluations and not result.fire_steps else "fire"
 
 
 Progress = Callable[[dict], None]
@@ -260,7 +267,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         return r.iterations
 
     if not res.converged:
-        return end("failed", f"relaxing the random start: {minimiser.name} {res.message}")
+        return end("failed", f"relaxing the random start: {stage(res)} {res.message}")
     notify("start", res.energy)
     while True:
         if steps >= params.max_steps:
@@ -278,7 +285,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
             step_iterations += add(res)
         steps += 1
         if not (res.converged or res.status == Status.BELOW_FLOOR):
-            return end("failed", f"{minimiser.name} {res.message} at phi={phi:.10f} "
+            return end("failed", f"{stage(res)} {res.message} at phi={phi:.10f} "
                                  f"(max residual {res.max_residual:.3g})")
         e = res.energy / params.N
         if progress is not None:

@@ -52,7 +52,7 @@ from .protocol import JamParams, check_jam
 from .surfaces import PROFILES, Surface, surface_class
 
 MAX_JOBS = 1_000_000            # jams in one sweep (points x samples)
-IN_FLIGHT_PER_WORKER = 4        # jams submitted ahead of the results, per worker
+IN_FLIGHT_PER_WORKER = 4        # jams submitted ahead of the results, per worker thread
 
 SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
@@ -167,7 +167,7 @@ def _values(key, where, v, kind: type):
     return vals
 
 
-def _grid_points(g, where):
+def _grid_points(g, where, protocol: dict):
     profile = g.get("profile", "triangle")
     try:
         cls = surface_class(profile)
@@ -194,8 +194,8 @@ def _grid_points(g, where):
         try:
             surface = cls(**dict(zip(cls.FIELDS, surface_values)))
             params = JamParams(N=N, radius_small=extra["radius_small"],
-                               radius_large=extra["radius_large"])
-            check_jam(surface, params, 0)
+                               radius_large=extra["radius_large"], **protocol)
+            check_jam(surface, params, 0, memory=False)
         except ValueError as e:
             raise SweepError(f"{where}: {e}") from None
         if surface.max_f <= extra["max_f"]:
@@ -251,7 +251,7 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
         JamParams(**protocol)
     except (ValueError, TypeError) as e:
         raise SweepError(f"protocol: {e}") from None
-    listed = [p for k, g in enumerate(grids) for p in _grid_points(g, f"grid[{k}]")]
+    listed = [p for k, g in enumerate(grids) for p in _grid_points(g, f"grid[{k}]", protocol)]
     points = list(dict.fromkeys(listed))        # a point given twice is one point
     if not points:
         raise SweepError("grid has no parameter point (all dropped by max_f?)")
@@ -260,6 +260,12 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
         if names.setdefault(p.name, p) != p:
             raise SweepError(f"grid points {names[p.name]} and {p} would share the file "
                              f"name {p.name}")
+    largest = max(points, key=lambda p: p.N)
+    try:
+        check_jam(largest.surface, JamParams(N=largest.N, radius_small=largest.radius_small,
+                                             radius_large=largest.radius_large, **protocol), 0)
+    except ValueError as e:
+        raise SweepError(f"grid: {e}") from None
     if samples * len(points) > MAX_JOBS:
         raise SweepError(f"samples must keep the sweep within {MAX_JOBS} jams (got samples = "
                          f"{samples} for {len(points)} points: {samples * len(points)} jams)")
@@ -269,16 +275,16 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
     return Sweep(tuple(points), samples, protocol, output, len(listed) - len(points))
 
 
-def run_one(sweep: Sweep, point: Point, seed: int) -> str:
-    """Jam one (point, seed) and store its file, unless the file exists; runs on a Dask
-    worker and returns the packing's status.  A storage fault raises StorageError."""
+def run_one(point: Point, seed: int, path: Path, params: JamParams) -> str:
+    """Jam one (point, seed) into the file ``path``, unless it exists; runs on a Dask
+    worker (its arguments are all a task carries) and returns the packing's status.
+    A storage fault raises StorageError."""
     from .protocol import jam
     from .storage import save_packing, stored_status
 
-    path = sweep.path(point, seed)
     if path.exists():                   # finished by a worker that was lost since
         return stored_status(path)
-    packing = jam(point.surface, sweep.params(point), seed)
+    packing = jam(point.surface, params, seed)
     try:
         save_packing(path, packing, overwrite=False)
     except FileExistsError:
@@ -410,7 +416,7 @@ def _connect(scheduler: str | None, workers: int | None, timeout: float):
     if scheduler is not None:
         try:
             return Client(scheduler, timeout=timeout), None
-        except (OSError, TimeoutError, ValueError) as e:
+        except Exception as e:          # OSError, TimeoutError, or a TLS or address error
             cause = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise SweepStopped(f"cannot reach the Dask scheduler at {scheduler} within "
                                f"{timeout:g} s ({cause[:120]})") from None
@@ -446,8 +452,8 @@ def _close(client, cluster, futures) -> None:
 
 
 class _Width:
-    """How many jams to keep submitted: IN_FLIGHT_PER_WORKER per worker, the count of
-    workers asked of the scheduler at most every 2 s (a cluster may grow or shrink)."""
+    """How many jams to keep submitted: IN_FLIGHT_PER_WORKER per worker thread, the count
+    asked of the scheduler at most every 2 s (a cluster may grow or shrink)."""
 
     def __init__(self, client):
         self.client, self.value, self.when = client, IN_FLIGHT_PER_WORKER, -math.inf
@@ -458,7 +464,7 @@ class _Width:
         now = time.monotonic()
         if now - self.when > 2.0:
             self.when = now
-            n = len(self.client.scheduler_info().get("workers", {}))
+            n = sum(self.client.nthreads().values())
             self.value = IN_FLIGHT_PER_WORKER * max(1, n)
         return self.value
 
@@ -502,8 +508,8 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
             def top_up():
                 """Keep IN_FLIGHT_PER_WORKER jams per worker submitted ahead."""
                 for p, s in itertools.islice(jobs, max(0, width() - len(running))):
-                    f = client.submit(run_one, sweep, p, s, pure=False,
-                                      key=f"jam-{p.name}-seed{s}")
+                    f = client.submit(run_one, p, s, sweep.path(p, s), sweep.params(p),
+                                      pure=False, key=f"jam-{p.name}-seed{s}")
                     running.add(f)
                     done.add(f)
 
@@ -511,6 +517,9 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
             reporter.start(pending)
             for fut in done:
                 running.discard(fut)
+                if fut.status not in ("finished", "error"):
+                    stopped = f"the Dask cluster lost {fut.key} ({fut.status})"
+                    break
                 if fut.status == "error":
                     e = fut.exception()
                     if isinstance(e, StorageError):

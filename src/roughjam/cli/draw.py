@@ -73,8 +73,8 @@ def run(args) -> int:
     from ..draw import draw_packing, save_drawing
 
     check_target(args.output, PICTURE_FORMATS, args.overwrite)
-    if args.dpi < 10:
-        raise UsageError(f"--dpi must be an integer >= 10 (got {args.dpi})")
+    if not 10 <= args.dpi <= 2400:
+        raise UsageError(f"--dpi must be an integer in [10, 2400] (got {args.dpi})")
     packing = read_packing(args.packing)
     ax = draw_packing(packing, forces=not args.no_forces, outlines=not args.no_outlines,
                       region=args.region)

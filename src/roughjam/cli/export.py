@@ -61,19 +61,21 @@ def run(args) -> int:
     if source.is_dir():
         pairs = sweep_targets(source, out, args.format, args.overwrite)
         needs(args.format)
-        packings = [(read_packing(f), t) for f, t in pairs]   # all readable before any write
+        for f, _ in pairs:              # every file readable before any is written
+            read_packing(f)
     else:
         if not source.exists():
             raise UsageError(f"packing file {source} does not exist")
         needs(check_target(out, FORMATS, args.overwrite))
-        packings = [(read_packing(source), out)]
+        pairs = [(source, out)]
     try:
         if source.is_dir():
             out.mkdir(exist_ok=True)
-        for packing, target in packings:
-            print(export(packing, target))
-    except StorageError as e:
-        print(f"roughjam: error: {e}", file=sys.stderr)
+        for f, target in pairs:         # one packing in memory at a time
+            print(export(read_packing(f), target))
+    except OSError as e:
+        why = e if isinstance(e, StorageError) else f"cannot write {out}: {e.strerror or e}"
+        print(f"roughjam: error: {why}", file=sys.stderr)
         return 1
     return 0
 

@@ -99,9 +99,6 @@ def run(args) -> int:
     progress = JamProgress(params.phi_start)
     try:
         packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer)
-    except StorageError as e:           # the trajectory could not be written
-        print(f"roughjam: error: {e}", file=sys.stderr)
-        return 1
     finally:
         progress.close()
         if observer is not None:
@@ -111,10 +108,13 @@ def run(args) -> int:
         summary["file"] = str(args.output)
     shown = dict(summary, surface=surface.to_attrs())
     print(json.dumps(summary) if args.json else text_summary(shown), flush=True)
+    failed = observer is not None and observer.error is not None
+    if failed:
+        print(f"roughjam: error: {observer.error}", file=sys.stderr)
     if args.output is not None:         # after the summary: a failed write loses no result
         try:
             save_packing(args.output, packing, overwrite=args.overwrite)
         except (StorageError, FileExistsError) as e:
             print(f"roughjam: error: {e}", file=sys.stderr)
             return 1
-    return 0 if packing.jammed else 1
+    return 0 if packing.jammed and not failed else 1

@@ -16,7 +16,7 @@ PROFILES: dict[str, type] = {cls.profile: cls for cls in (TriangleSurface, SineS
 
 def surface_class(profile: str) -> type:
     """The surface class named ``profile``; ValueError naming the allowed ones."""
-    if profile not in PROFILES:
+    if not isinstance(profile, str) or profile not in PROFILES:
         raise ValueError(f"profile must be one of {', '.join(map(repr, PROFILES))} "
                          f"(got {profile!r})")
     return PROFILES[profile]
