@@ -18,6 +18,7 @@ nav:
   - Packing files: file-format.md
   - Sweeps: sweeps.md
   - Drawing and export: drawing.md
+  - The Coulomb baseline: coulomb.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
   - Adding a surface: adding-a-surface.md

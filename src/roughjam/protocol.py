@@ -122,6 +122,7 @@ class Packing:
     lbfgs: LbfgsParams = LbfgsParams()
     fire_steps: int = 0
     lbfgs_evaluations: int = 0
+    md_steps: int = 0
     steps: int = 0
     flips: int = 0
     wall_time: float = 0.0
@@ -136,7 +137,8 @@ class Packing:
         out = dict(status=self.status, reason=self.reason, seed=self.seed, N=self.params.N,
                    **self.surface.to_attrs(), max_f=self.surface.max_f,
                    minimiser=self.params.minimiser, fire_steps=self.fire_steps,
-                   lbfgs_evaluations=self.lbfgs_evaluations, steps=self.steps, flips=self.flips,
+                   lbfgs_evaluations=self.lbfgs_evaluations, md_steps=self.md_steps,
+                   steps=self.steps, flips=self.flips,
                    wall_time=self.wall_time, warnings=list(self.warnings))
         if self.analysis is not None:
             out.update(self.analysis.measurements.to_dict())
@@ -182,6 +184,10 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     makes it once, for its largest N).
     """
     seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
+    allowed = getattr(surface, "MINIMISERS", MINIMISERS)    # a model with its own engine
+    if params.minimiser not in allowed:
+        checks.fail("minimiser", f"{' or '.join(map(repr, allowed))} for this model",
+                    params.minimiser)
     rad = params.radii()
     L = math.sqrt(math.pi * float(np.sum(rad**2)) / params.phi_start)
     reach = 2.0 * (2.0 * params.radius_large * (1.0 + surface.max_f)
@@ -207,8 +213,27 @@ def random_start(params: JamParams, seed: int) -> Configuration:
 
 
 def stage(result) -> str:
-    """Which minimiser a result's status is from: FIRE, unless L-BFGS stopped alone."""
+    """Which minimiser a result's status is from: FIRE, unless L-BFGS stopped alone (or
+    damped MD relaxed it)."""
+    if result.md_steps:
+        return "damped MD"
     return "lbfgs" if result.lbfgs_evaluations and not result.fire_steps else "fire"
+
+
+def engine(surface, config: Configuration, params: JamParams, fire: FireParams,
+           lbfgs: LbfgsParams):
+    """(state, minimiser) of a jam: a System with ``params.minimiser``, or the engine of a
+    model that brings its own (``surface.engine``, the Coulomb model's damped MD)."""
+    if hasattr(surface, "engine"):
+        return surface.engine(config, params.minimiser)
+    return System(config, surface, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
+
+
+def analyse_packing(config: Configuration, surface, rattler_threshold: int) -> Analysis:
+    """``analysis.analyse``, or the analysis of a model that brings its own."""
+    if hasattr(surface, "analyse"):
+        return surface.analyse(config, rattler_threshold)
+    return analyse(config, surface, rattler_threshold)
 
 
 Progress = Callable[[dict], None]
@@ -235,10 +260,9 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     """
     seed = check_jam(surface, params, seed, fire)
     t0 = time.perf_counter()
-    system = System(random_start(params, seed), surface, fire.skin)
-    minimiser = make_minimiser(params.minimiser, fire, lbfgs)
+    system, minimiser = engine(surface, random_start(params, seed), params, fire, lbfgs)
     res = minimiser.minimise(system, smooth_disks())
-    work = [res.fire_steps, res.lbfgs_evaluations]
+    work = [res.fire_steps, res.lbfgs_evaluations, res.md_steps]
     steps, flips = 0, 0
     rad2 = float(np.sum(system.radii**2))
     phi, dphi = system.phi, params.dphi
@@ -252,18 +276,20 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     def end(status, reason=""):
         notify("end", res.energy, status=status)
         config = system.config
-        analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
+        analysis = (analyse_packing(config, surface, params.rattler_threshold)
+                    if status == "jammed" else None)
         if analysis is not None and analysis.measurements.n_rattlers == params.N:
             status, reason, analysis = "failed", (
                 f"every particle is a rattler (fewer than rattler_threshold = "
                 f"{params.rattler_threshold} contacts): no contact network at phi={phi:.6f}"), None
         return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
-                       work[0], work[1], steps, flips, time.perf_counter() - t0,
+                       work[0], work[1], work[2], steps, flips, time.perf_counter() - t0,
                        roughness_warnings(surface) + minimiser_warnings(surface, params))
 
     def add(r):
         work[0] += r.fire_steps
         work[1] += r.lbfgs_evaluations
+        work[2] += r.md_steps
         return r.iterations
 
     if not res.converged:

@@ -38,6 +38,7 @@ class MinimiseResult:
         lbfgs_evaluations: force evaluations of L-BFGS (0 with FIRE alone).
         energy: final V_N.
         max_residual: final max_i |F_i|^2 + (tau_i / R_i)^2.
+        md_steps: damped-MD steps (the Coulomb model's relaxation; 0 otherwise).
     """
 
     status: Status
@@ -45,6 +46,7 @@ class MinimiseResult:
     lbfgs_evaluations: int
     energy: float
     max_residual: float
+    md_steps: int = 0
 
     @property
     def converged(self) -> bool:
@@ -56,5 +58,5 @@ class MinimiseResult:
 
     @property
     def iterations(self) -> int:
-        """FIRE steps plus L-BFGS evaluations: the force evaluations of the run."""
-        return self.fire_steps + self.lbfgs_evaluations
+        """FIRE steps, L-BFGS evaluations and MD steps: the force evaluations of the run."""
+        return self.fire_steps + self.lbfgs_evaluations + self.md_steps

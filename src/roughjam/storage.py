@@ -26,13 +26,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import __version__
-from .analysis import Measurements, analyse
+from . import __version__, coulomb
+from .analysis import Measurements
 from .files import atomic_write
 from .fire import FireParams
 from .lbfgs import LbfgsParams
 from .model import Configuration
-from .protocol import JamParams, Packing
+from .protocol import JamParams, Packing, analyse_packing
 from .surfaces import from_attrs
 
 CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
@@ -55,11 +55,13 @@ def _write(f: h5py.File, p: Packing) -> None:
     c = p.config
     for name, data in (("positions", c.positions), ("angles", c.angles), ("radii", c.radii)):
         _dataset(f, name, np.asarray(data, dtype=np.float64))
+    coulomb.write_state(f, c, _dataset)
     a = f.attrs
     a.update(p.surface.to_attrs())
     a.update(dict(box_length=c.box_length, max_f=p.surface.max_f, seed=p.seed, status=p.status,
                   reason=p.reason, warnings="\n".join(p.warnings), roughjam_version=__version__,
                   fire_steps=p.fire_steps, lbfgs_evaluations=p.lbfgs_evaluations,
+                  md_steps=p.md_steps,
                   steps=p.steps, flips=p.flips, wall_time=p.wall_time))
     a.update(p.params.to_dict())
     a.update({f"fire_{k.name}": getattr(p.fire, k.name) for k in fields(FireParams)})
@@ -68,7 +70,7 @@ def _write(f: h5py.File, p: Packing) -> None:
         return
     _dataset(f, "rattler", p.analysis.rattler)
     g = f.create_group("contacts")
-    for name in CONTACT_FIELDS:
+    for name in getattr(p.analysis.contacts, "FIELDS", CONTACT_FIELDS):
         _dataset(g, name, getattr(p.analysis.contacts, name))
     a.update(p.analysis.measurements.to_dict())
 
@@ -112,10 +114,18 @@ def _attrs(a, cls, prefix=""):
 def work_counts(a, minimiser: str) -> dict:
     """fire_steps and lbfgs_evaluations; format 0.1 stored only their sum (fire_iterations)."""
     if "fire_steps" in a:
-        return dict(fire_steps=int(a["fire_steps"]), lbfgs_evaluations=int(a["lbfgs_evaluations"]))
+        return dict(fire_steps=int(a["fire_steps"]), lbfgs_evaluations=int(a["lbfgs_evaluations"]),
+                    md_steps=int(a.get("md_steps", 0)))
     total = int(a["fire_iterations"])
     key = "lbfgs_evaluations" if minimiser == "lbfgs" else "fire_steps"
-    return {"fire_steps": 0, "lbfgs_evaluations": 0, key: total}
+    return {"fire_steps": 0, "lbfgs_evaluations": 0, "md_steps": 0, key: total}
+
+
+def model_of(attrs):
+    """The surface, or the Coulomb model (``profile = "coulomb"``), of file attributes."""
+    if attrs.get("profile") == coulomb.CoulombModel.profile:
+        return coulomb.CoulombModel.from_attrs(attrs)
+    return from_attrs(attrs)
 
 
 def _open(path):
@@ -164,9 +174,9 @@ def _load(path) -> Packing:
     with _open(path) as f:
         _verify(f)
         a = f.attrs
-        config = Configuration(f["positions"][()], f["angles"][()], f["radii"][()],
-                               float(a["box_length"]))
-        surface = from_attrs(a)
+        config = coulomb.read_state(f, Configuration(f["positions"][()], f["angles"][()],
+                                                     f["radii"][()], float(a["box_length"])))
+        surface = model_of(a)
         params = _attrs(a, JamParams)
         fire = _attrs(a, FireParams, "fire_")
         lbfgs = _attrs(a, LbfgsParams, "lbfgs_")
@@ -175,7 +185,8 @@ def _load(path) -> Packing:
                      wall_time=float(a["wall_time"]),
                      warnings=tuple(w for w in str(a["warnings"]).split("\n") if w),
                      **work_counts(a, params.minimiser))
-    analysis = analyse(config, surface, params.rattler_threshold) if status == "jammed" else None
+    analysis = (analyse_packing(config, surface, params.rattler_threshold)
+                if status == "jammed" else None)
     return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire,
                    lbfgs=lbfgs, **extra)
 

@@ -63,6 +63,7 @@ POINT_KEYS = SURFACE_KEYS + list(SIZE_KEYS)
 COLUMNS = POINT_KEYS + ["minimiser", "seed", "status", "reason", "phi_J", "z_J", "n_m",
                         "n_rattlers", "n_contacts", "n_mobilised", "pressure",
                         "energy_per_particle", "max_residual", "fire_steps", "lbfgs_evaluations",
+                        "md_steps",
                         "steps", "flips", "wall_time", "file"]
 OBSERVABLES = ["phi_J", "z_J", "n_m", "n_rattlers", "pressure"]
 Results = namedtuple("Results", "results aggregate")

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..surfaces import PROFILES, surface_class
+from . import coulomb
 from .usage import UsageError
 from .export import add_trajectory_arguments, trajectory_observer
 from .paths import check_output
@@ -39,11 +40,17 @@ def add_parser(sub):
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     add_trajectory_arguments(p)
+    coulomb.add_arguments(p)
     return p
 
 
 def surface_from_args(args):
-    """The surface named by --profile with the parameters given (its defaults otherwise)."""
+    """The surface named by --profile with the parameters given (its defaults otherwise),
+    or with --model coulomb the Coulomb model."""
+    options = {k for c in PROFILES.values() for k in c.FIELDS}
+    if args.model == "coulomb":
+        return coulomb.model_from_args(args, options)
+    coulomb.rough_only(args)
     cls = surface_class(args.profile)
     others = sorted({k for c in PROFILES.values() for k in c.FIELDS} - set(cls.FIELDS))
     for name in others:
@@ -69,6 +76,8 @@ def text_summary(s: dict) -> str:
     work = f"{s['fire_steps']} FIRE steps"
     if s["minimiser"] == "lbfgs":
         work = f"{s['lbfgs_evaluations']} L-BFGS evaluations, " + work
+    if s.get("md_steps"):
+        work = f"{s['md_steps']} damped-MD steps"
     lines.append(f"  {s['steps']} steps, {s['flips']} flips, {work}, {s['wall_time']:.2f} s")
     lines += [f"  warning: {w}" for w in s["warnings"]]
     if s.get("file"):
