@@ -245,3 +245,47 @@ def test_a_sweep_mixes_profiles_in_one_store(tmp_path):
     assert (results[results.profile == "sine"].n_mobilised == 0).all()
     assert len(agg) == 3 and (agg.jammed == 1).all()
     assert set(results.minimiser) == {"fire"} and (results.fire_steps > 0).all()
+
+
+COULOMB = """
+output = "{out}"
+samples = 1
+[[grid]]
+model = "coulomb"
+mu = [0.0, 1.0]
+N = 16
+[[grid]]
+n = 10000
+mu = 1.0
+eps = 0.1
+N = 16
+"""
+
+
+def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
+    import roughjam as rj
+    from roughjam.coulomb import CoulombModel
+
+    f = write(tmp_path, COULOMB.format(out=tmp_path / "out"))
+    sweep = load_sweep(f)
+    assert [p.surface for p in sweep.points][:2] == [CoulombModel(mu=0.0), CoulombModel(mu=1.0)]
+    r = roughjam("sweep", f, "--workers", "1", timeout=600)
+    assert r.returncode == 0, r.stderr
+    results, agg = rj.load_results(tmp_path / "out")
+    coulomb = results[results.profile == "coulomb"]
+    assert len(coulomb) == 2 and (coulomb.md_steps > 0).all() and (coulomb.fire_steps == 0).all()
+    assert (coulomb.k_t == 1.0).all() and coulomb.eps.isna().all()
+    assert len(agg) == 3 and (agg.jammed == 1).all()
+
+
+@pytest.mark.parametrize("extra, message", [
+    ('model = "granular"\n', "grid[0].model must be 'rough' or 'coulomb'"),
+    ('eps = 0.1\n', "unknown key grid[0].eps for profile 'coulomb'")])
+def test_bad_coulomb_grids_are_one_line(tmp_path, extra, message):
+    text = COULOMB.format(out=tmp_path / "out").replace('model = "coulomb"\n',
+                                                        'model = "coulomb"\n' + extra, 1)
+    if "granular" in extra:
+        text = text.replace('model = "coulomb"\n', "", 1)
+    f = write(tmp_path, text)
+    r = roughjam("sweep", f, timeout=120)
+    assert r.returncode == 2 and message in r.stderr, r.stderr

@@ -94,6 +94,7 @@ class CoulombModel:
 
     profile: ClassVar[str] = "coulomb"
     MINIMISERS: ClassVar[tuple] = ("fire",)     # the protocol's choice; it relaxes by damped MD
+    REQUIRED: ClassVar[tuple] = ("mu",)         # a sweep grid may leave the others at defaults
     FIELDS: ClassVar[dict] = {"mu": float, "k_t": float, "damping": float, "damping_rot": float,
                               "local_damping": float, "dt": float, "ke_tol": float,
                               "min_md_steps": int, "max_md_steps": int, "skin": float,

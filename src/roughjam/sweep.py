@@ -49,6 +49,7 @@ from . import checks
 from .analysis import measurement_error
 from .files import StorageError, atomic_write
 from .protocol import JamParams, check_jam
+from .coulomb import CoulombModel
 from .surfaces import PROFILES, Surface, surface_class
 
 MAX_JOBS = 1_000_000            # jams in one sweep (points x samples)
@@ -58,7 +59,8 @@ SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
 TOP_KEYS = {"output", "samples", "grid", "protocol"}
 # the surface columns: "profile" and every profile's parameters, in order of first appearance
-SURFACE_KEYS = ["profile"] + list(dict.fromkeys(k for cls in PROFILES.values() for k in cls.FIELDS))
+MODELS = {**PROFILES, CoulombModel.profile: CoulombModel}     # what a grid's profile may name
+SURFACE_KEYS = ["profile"] + list(dict.fromkeys(k for cls in MODELS.values() for k in cls.FIELDS))
 POINT_KEYS = SURFACE_KEYS + list(SIZE_KEYS)
 COLUMNS = POINT_KEYS + ["minimiser", "seed", "status", "reason", "phi_J", "z_J", "n_m",
                         "n_rattlers", "n_contacts", "n_mobilised", "pressure",
@@ -168,18 +170,33 @@ def _values(key, where, v, kind: type):
     return vals
 
 
-def _grid_points(g, where, protocol: dict):
-    profile = g.get("profile", "triangle")
+def _model_class(g, where) -> type:
+    """The grid's model: ``profile`` (a surface, "triangle" by default) or, with
+    ``model = "coulomb"``, the Coulomb-friction baseline."""
+    model = g.get("model", "rough")
+    if model == CoulombModel.profile:
+        if "profile" in g:
+            raise SweepError(f"{where}.profile does not apply to model = \"coulomb\"")
+        return CoulombModel
+    if model != "rough":
+        raise SweepError(f"{where}.model must be 'rough' or 'coulomb' (got {model!r})")
     try:
-        cls = surface_class(profile)
+        return surface_class(g.get("profile", "triangle"))
     except ValueError as e:
         raise SweepError(f"{where}.{e}") from None
-    allowed = {"profile", "max_f", *cls.FIELDS, *SIZE_KEYS}
+
+
+def _grid_points(g, where, protocol: dict):
+    cls = _model_class(g, where)
+    profile = cls.profile
+    allowed = {"profile", "model", "max_f", *cls.FIELDS, *SIZE_KEYS}
     unknown = set(g) - allowed
     if unknown:
         raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} for profile {profile!r} "
                          f"(allowed: {', '.join(sorted(allowed))})")
-    listed = {**cls.FIELDS, "N": int}
+    required = getattr(cls, "REQUIRED", tuple(cls.FIELDS))     # the others have defaults
+    keys = [k for k in cls.FIELDS if k in g or k in required]
+    listed = {**{k: cls.FIELDS[k] for k in keys}, "N": int}
     missing = [k for k in listed if k not in g]
     if missing:
         raise SweepError(f"{where}.{missing[0]} is required")
@@ -193,7 +210,7 @@ def _grid_points(g, where, protocol: dict):
     for values in itertools.product(*lists):
         *surface_values, N = values
         try:
-            surface = cls(**dict(zip(cls.FIELDS, surface_values)))
+            surface = cls(**dict(zip(keys, surface_values)))
             params = JamParams(N=N, radius_small=extra["radius_small"],
                                radius_large=extra["radius_large"], **protocol)
             check_jam(surface, params, 0, memory=False)
