@@ -19,6 +19,7 @@ nav:
   - Sweeps: sweeps.md
   - Drawing and export: drawing.md
   - The Coulomb baseline: coulomb.md
+  - Mechanics: mechanics.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
   - Adding a surface: adding-a-surface.md

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 from .. import __version__
-from . import draw, export, figures, jam, sweep
+from . import draw, export, figures, jam, pressure, sweep
 from .usage import Parser, UsageError
 
 
@@ -12,7 +12,7 @@ def build_parser() -> Parser:
     parser = Parser(prog="roughjam", description="Jamming of rough disks (Ikeda et al. 2020).")
     parser.add_argument("--version", action="version", version=f"roughjam {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for module in (jam, sweep, figures, draw, export):
+    for module in (jam, sweep, figures, draw, export, pressure):
         module.add_parser(sub).set_defaults(run=module.run)
     return parser
 

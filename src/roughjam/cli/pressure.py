@@ -1,0 +1,117 @@
+"""``roughjam pressure PACKING.h5 --p LO:HI:K -o DIR``: a jammed packing at controlled pressure.
+
+Writes DIR/pressure.json (one record per target: phi, p, z, n_m, B, G, the lowest modes) and
+DIR/p<k>.h5, the packing at each target.  Bad input (a missing or failed packing, a target
+not above the packing's own pressure, an existing DIR/pressure.json without --overwrite):
+one line, exit status 2.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..files import StorageError, atomic_write
+from .usage import UsageError
+
+
+def add_parser(sub):
+    p = sub.add_parser("pressure", help="compress a jammed packing to target pressures")
+    p.add_argument("packing", type=Path, help="HDF5 packing file (roughjam jam -o)")
+    p.add_argument("--p", required=True, metavar="LO:HI:K",
+                   help="K log-spaced target pressures from LO to HI (or one value)")
+    p.add_argument("--rtol", type=float, default=2e-3, help="relative tolerance of p")
+    p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    p.add_argument("--overwrite", action="store_true", help="replace existing results")
+    return p
+
+
+def parse_pressures(text: str) -> np.ndarray:
+    """'LO:HI:K' -> K log-spaced values (or a single value)."""
+    try:
+        parts = [float(x) for x in text.split(":")]
+        if len(parts) == 1:
+            values = np.array(parts)
+        elif len(parts) == 3 and parts[2] == int(parts[2]) and parts[2] >= 2:
+            values = np.geomspace(parts[0], parts[1], int(parts[2]))
+        else:
+            raise ValueError
+    except ValueError:
+        raise UsageError(f"--p must be LO:HI:K with K >= 2 or one value (got {text!r})") from None
+    if not (np.all(np.isfinite(values)) and np.all(values > 0)) or np.any(np.diff(values) <= 0):
+        raise UsageError(f"--p must give increasing pressures > 0 (got {text!r})")
+    return values
+
+
+def _write_json(path: Path, data) -> None:
+    text = json.dumps(data, indent=1).encode()
+    atomic_write(path, lambda tmp: tmp.write_bytes(text), size=len(text))
+
+
+def _load(path: Path):
+    from ..storage import PackingFileError, load_packing
+    if not path.is_file():
+        raise UsageError(f"packing must be an existing file (got {path})")
+    try:
+        packing = load_packing(path)
+    except PackingFileError as e:
+        raise UsageError(str(e)) from None
+    if not hasattr(packing.surface, "params"):
+        raise UsageError(f"packing must be of a rough surface (got {packing.surface.profile!r} "
+                         f"in {path})")
+    if not packing.jammed:
+        raise UsageError(f"packing must be jammed (got status {packing.status!r} in {path})")
+    return packing
+
+
+def run(args) -> int:
+    from ..pressure import PressureParams, Unjammed, as_packing, compress
+    from ..storage import save_packing
+
+    pressures = parse_pressures(args.p)
+    try:
+        params = PressureParams(rtol=args.rtol)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    packing = _load(args.packing)
+    own = packing.analysis.measurements.pressure
+    if pressures[0] <= own:
+        raise UsageError(f"--p must exceed the packing's own pressure {own:.3e} "
+                         f"(got {pressures[0]:.3e})")
+    out = args.output
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--output must be a folder (got the file {out})")
+    summary = out / "pressure.json"
+    if summary.exists() and not args.overwrite:
+        raise UsageError(f"{summary} exists (use --overwrite to replace it)")
+    out.mkdir(parents=True, exist_ok=True)
+    records = []
+
+    def progress(state):
+        k = len(records)
+        records.append(state.record() | {"file": f"p{k}.h5"})
+        save_packing(out / f"p{k}.h5", as_packing(packing, state), overwrite=args.overwrite)
+        r = records[-1]
+        print(f"p = {r['pressure']:.3e}  phi = {r['phi']:.6f}  z = {r['z']:.4f}  "
+              f"n_m = {r['n_m']:.4f}  B = {r['B']:.4g}  G = {r['G']:.4g}", flush=True)
+
+    status = 0
+    try:
+        compress(packing, pressures, params, progress)
+    except Unjammed as e:
+        print(f"roughjam pressure: stopped: {e}", file=sys.stderr)
+        status = 1
+    except (StorageError, FileExistsError) as e:
+        print(f"roughjam: error: {e}", file=sys.stderr)
+        status = 1
+    try:
+        _write_json(summary, dict(packing=str(args.packing), **packing.surface.to_attrs(),
+                                  N=packing.config.N, seed=packing.seed,
+                                  phi_J=packing.config.phi, p_J=own, states=records))
+    except StorageError as e:
+        print(f"roughjam: error: {e}", file=sys.stderr)
+        return 1
+    print(f"written to {summary}")
+    return status

@@ -1,0 +1,180 @@
+"""Packings at controlled pressure: compress a jammed packing to target virial pressures.
+
+From a jammed packing the box is shrunk (centres moved affinely, angles kept) and V is
+minimised to the engine's tolerance; the packing fraction of each target p is found by the
+secant method on p(phi) (the first step from the slope dp/dphi = B / phi, B the bulk modulus
+of the packing), to a relative tolerance ``rtol`` in p.  At each target the record holds
+phi, p, z, n_m, the moduli and the lowest vibrational eigenvalues.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import Analysis, analyse
+from .mechanics import Moduli, moduli_of, modes
+from .fire import Fire, FireParams
+from .model import Configuration
+from .surfaces import Surface
+from .system import System
+
+
+@dataclass(frozen=True)
+class PressureParams:
+    """rtol -- relative tolerance of p (0, 0.5); max_steps -- secant steps per target (>= 1);
+    n_modes -- lowest non-zero eigenvalues recorded (>= 0); growth -- largest factor by
+    which p rises between two minimisations (> 1)."""
+
+    rtol: float = 2e-3
+    max_steps: int = 40
+    n_modes: int = 10
+    growth: float = 2.0
+
+    def __post_init__(self):
+        if not 0 < self.rtol < 0.5:
+            raise ValueError(f"rtol must be in (0, 0.5) (got {self.rtol!r})")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1 (got {self.max_steps!r})")
+        if not self.growth > 1:
+            raise ValueError(f"growth must be > 1 (got {self.growth!r})")
+        if self.n_modes < 0:
+            raise ValueError(f"n_modes must be >= 0 (got {self.n_modes!r})")
+
+
+@dataclass(frozen=True, eq=False)
+class PressureState:
+    """One packing at a target pressure: its configuration, analysis, moduli and the
+    eigenvalues of its Hessian without rattlers (``mechanics.modes``, ascending)."""
+
+    target: float
+    config: Configuration
+    analysis: Analysis
+    moduli: Moduli
+    eigenvalues: np.ndarray
+    n_zero_modes: int
+    converged: bool
+    n_modes: int = 10
+
+    @property
+    def lowest_modes(self) -> np.ndarray:
+        """The ``n_modes`` lowest eigenvalues after the zero modes."""
+        return self.eigenvalues[self.n_zero_modes:self.n_zero_modes + self.n_modes]
+
+    def record(self) -> dict:
+        m, mo = self.analysis.measurements, self.moduli
+        return dict(target_pressure=self.target, pressure=m.pressure, phi=self.config.phi,
+                    z=m.z_J, n_m=m.n_m, n_rattlers=m.n_rattlers, n_contacts=m.n_contacts,
+                    B=mo.bulk, G_simple=mo.shear_simple, G_pure=mo.shear_pure, G=mo.shear,
+                    n_zero_modes=self.n_zero_modes, converged=self.converged,
+                    lowest_modes=[float(w) for w in self.lowest_modes])
+
+
+class Compressor:
+    """A packing under compression: ``relax_at(phi)`` is the one call into the engine's
+    minimiser (a ``System`` minimised by ``Fire``)."""
+
+    def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams()):
+        self.surface = surface
+        self.system = System(config, surface, fire.skin)
+        self.fire = Fire(fire)
+        self.area = float(np.pi * np.sum(config.radii**2))
+
+    def relax_at(self, phi: float) -> tuple[Configuration, bool]:
+        """Box of packing fraction phi, minimised; returns (config, converged)."""
+        self.system.set_box(math.sqrt(self.area / phi))
+        converged = self.fire.minimise(self.system, self.surface).converged
+        return self.system.config, converged
+
+
+def _state(target, config, surface, converged, params, threshold) -> PressureState:
+    analysis = analyse(config, surface, threshold)
+    mo = moduli_of(config, surface, analysis)
+    md = modes(config, surface, analysis)
+    return PressureState(target, config, analysis, mo, md.eigenvalues, md.n_zero, converged,
+                         params.n_modes)
+
+
+class Unjammed(RuntimeError):
+    """The packing lost its contacts and did not regain them (``_secant``)."""
+
+
+def _secant(comp, target, rtol, phi_a, p_a, slope, params, threshold):
+    """Packing fraction with |p / target - 1| < rtol by secant steps on p(phi).
+
+    A minimisation may end in a rearrangement (p falls) or even unjammed (p = 0, or every
+    particle a rattler).  After a step down in phi (an overshoot corrected) the next try is
+    halfway back to the last jammed phi (bisection); otherwise phi grows by 1e-5, 1.5e-5, ...
+    until p > 0 again.  The secant then goes on from the unjammed point (p = 0); a secant
+    slope is kept above a tenth of the last one.  Returns (phi, p, slope, config, converged)."""
+    def step(phi, p):       # secant step, at most 1 % of phi
+        return phi + min((target - p) / slope, 0.01 * phi)
+
+    phi_j = phi_a           # the last jammed packing fraction
+    phi_b = step(phi_a, p_a)
+    dphi, steps = 1e-5, 0
+    for _ in range(4 * params.max_steps):
+        config, converged = comp.relax_at(phi_b)
+        analysis = analyse(config, comp.surface, threshold)
+        p_b = analysis.measurements.pressure
+        if p_b <= 0.0 or analysis.rattler.all():
+            if dphi > 0.2:
+                break
+            if phi_j > phi_b:
+                phi_a, p_a, phi_b = phi_b, 0.0, 0.5 * (phi_b + phi_j)
+            else:
+                phi_a, p_a, phi_b, dphi = phi_b, 0.0, phi_b * (1 + dphi), 1.5 * dphi
+            continue
+        phi_j, dphi, steps = phi_b, 1e-5, steps + 1
+        if abs(p_b / target - 1) < rtol:
+            return phi_b, p_b, slope, config, converged
+        if steps >= params.max_steps:
+            return phi_b, p_b, slope, config, False
+        if phi_b != phi_a and p_b > p_a:
+            slope = max((p_b - p_a) / (phi_b - phi_a), 0.1 * slope)
+        phi_a, p_a = phi_b, p_b
+        phi_b = step(phi_a, p_a)
+    raise Unjammed(f"the packing unjammed near phi = {phi_b:.6f} and did not re-jam")
+
+
+def compress(packing, pressures, params: PressureParams = PressureParams(), progress=None):
+    """PressureStates of ``packing`` (jammed) at the increasing ``pressures``.
+
+    p is raised by at most a factor ``params.growth`` per intermediate minimisation (rough
+    packings unjam when overlaps jump past the asperity height max f).  Raises ValueError
+    for a failed packing, a target not above the packing's own pressure or targets not
+    strictly increasing, and Unjammed (``_secant``).
+    """
+    if packing.analysis is None:
+        raise ValueError("packing must be jammed (got a failed packing)")
+    pressures = [float(p) for p in pressures]
+    p_a = packing.analysis.measurements.pressure
+    if pressures[0] <= p_a:
+        raise ValueError(f"pressures must exceed the packing's own p = {p_a:.3e} "
+                         f"(got {pressures[0]:.3e})")
+    if any(b <= a for a, b in zip(pressures, pressures[1:])):
+        raise ValueError("pressures must be strictly increasing")
+    surface, threshold = packing.surface, packing.params.rattler_threshold
+    comp = Compressor(packing.config, surface)
+    phi_a = packing.config.phi
+    slope = moduli_of(packing.config, surface, packing.analysis).bulk / phi_a
+    out = []
+    for target in pressures:
+        for _ in range(10 * params.max_steps):
+            sub = min(target, p_a * params.growth)
+            rtol = params.rtol if sub == target else 0.5 * (params.growth - 1)
+            phi_a, p_a, slope, config, converged = _secant(comp, sub, rtol, phi_a, p_a, slope,
+                                                           params, threshold)
+            if sub == target:
+                break
+        out.append(_state(target, config, surface, converged, params, threshold))
+        if progress:
+            progress(out[-1])
+    return out
+
+
+def as_packing(packing, state: PressureState):
+    """The packing (same surface and parameters) at the state's configuration."""
+    return dataclasses.replace(packing, config=state.config, analysis=state.analysis)

@@ -1,0 +1,224 @@
+import numpy as np
+import pytest
+import scipy.linalg
+
+from roughjam import Configuration, SineSurface, TriangleSurface, evaluate
+from roughjam.mechanics import hessian, mechanical_coordinates, moduli, moduli_of, modes
+from roughjam.pressure import compress
+from roughjam.protocol import JamParams, jam
+
+from helpers import random_configuration
+from strain_reference import finite_strain_moduli
+
+SURFACES = [(2, 0.0, 0.25), (2, 0.5, 0.25), (10, 1.0, 0.1), (100, 2.0, 0.01),
+            (10000, 1.0, 0.01), (10000, 0.1, 0.1)]
+
+
+def generalised_force(config, surface, q):
+    c = Configuration(q[:, :2], q[:, 2] / config.radii, config.radii, config.box_length)
+    e = evaluate(c, surface)
+    return np.column_stack([e.forces, e.torques / config.radii]).ravel()
+
+
+def finite_difference_hessian(config, surface, step):
+    """-dF/dq by central differences of the exact forces and torques."""
+    q0 = np.column_stack([config.positions, config.radii * config.angles])
+    H = np.zeros((q0.size, q0.size))
+    for k in range(q0.size):
+        qp, qm = q0.copy(), q0.copy()
+        qp.flat[k] += step
+        qm.flat[k] -= step
+        H[:, k] = -(generalised_force(config, surface, qp)
+                    - generalised_force(config, surface, qm)) / (2 * step)
+    return H
+
+
+@pytest.mark.parametrize("n, mu, eps", SURFACES)
+def test_hessian_is_the_derivative_of_the_exact_forces(n, mu, eps):
+    s = TriangleSurface(n=n, mu=mu, eps=eps)
+    c = random_configuration(N=16, phi=0.85, seed=n)
+    H = hessian(c, s).toarray()
+    step = min(1e-6, 0.01 * 2 * np.pi * eps / n)    # well inside a rounded corner
+    Hf = finite_difference_hessian(c, s, step)
+    assert np.linalg.norm(H) > 1
+    assert np.linalg.norm(H - Hf) <= 1e-6 * np.linalg.norm(H)
+    assert np.abs(H - H.T).max() <= 1e-12 * np.abs(H).max()
+
+
+@pytest.mark.parametrize("s", [SineSurface(n=10, mu=1.0), SineSurface(n=10000, mu=1.0)], ids=str)
+def test_hessian_of_the_sine_profile_is_the_derivative_of_its_forces(s):
+    c = random_configuration(N=16, phi=0.85, seed=s.n)
+    H = hessian(c, s).toarray()
+    Hf = finite_difference_hessian(c, s, min(1e-6, 1e-4 / s.n))
+    assert np.linalg.norm(H - Hf) <= 1e-6 * np.linalg.norm(H)
+    assert np.abs(H - H.T).max() <= 1e-12 * np.abs(H).max()
+
+
+def test_hessian_has_zero_arc_rows_on_smooth_disks_and_annihilates_translations():
+    c = random_configuration(N=40, phi=0.9, seed=3)
+    H = hessian(c, TriangleSurface(n=2, mu=0.0, eps=0.25)).toarray()
+    assert not H[2::3].any() and not H[:, 2::3].any()
+    for s in (TriangleSurface(n=2, mu=0.0, eps=0.25), TriangleSurface(n=10000, mu=1.0, eps=0.01)):
+        H = hessian(c, s)
+        for a in range(2):
+            t = np.zeros(3 * c.N)
+            t[a::3] = 1.0
+            assert np.abs(H @ t).max() <= 1e-10 * abs(H).max()
+
+
+@pytest.fixture(scope="module")
+def frictionless():
+    return jam(TriangleSurface(n=2, mu=0.0, eps=0.25), JamParams(N=64), seed=0)
+
+
+@pytest.fixture(scope="module")
+def rough():
+    return jam(TriangleSurface(n=10000, mu=1.0, eps=0.01), JamParams(N=64), seed=0)
+
+
+def test_frictionless_jammed_packing_has_only_the_translations_as_zero_modes(frictionless):
+    m = modes(frictionless.config, frictionless.surface, frictionless.analysis)
+    n_prime = frictionless.config.N - frictionless.analysis.rattler.sum()
+    assert len(m.eigenvalues) == 2 * n_prime
+    assert m.n_zero == 2 and m.n_translation == 2
+    assert m.self_stress == 1 and m.counting == 0
+    assert m.eigenvalues[2] > 1e3 * np.abs(m.eigenvalues[:2]).max()
+
+
+@pytest.mark.parametrize("which", ["frictionless", "rough"])
+def test_rattlers_carry_only_zero_modes(which, request):
+    p = request.getfixturevalue(which)
+    rattler = p.analysis.rattler
+    assert rattler.any()
+    H = hessian(p.config, p.surface).toarray()
+    w, v = scipy.linalg.eigh(H)
+    zero = np.abs(w) < 1e-9 * np.abs(w).max()
+    on_rattlers = np.repeat(rattler, 3)
+    assert np.abs(v[on_rattlers][:, ~zero]).max() < 1e-10
+    m = modes(p.config, p.surface, p.analysis)
+    per = 2 if p.surface.smooth else 3
+    assert zero.sum() == m.n_zero + 3 * p.config.N - per * (p.config.N - rattler.sum())
+
+
+def test_zero_modes_match_the_counting_argument_on_a_rough_packing(rough):
+    m = modes(rough.config, rough.surface, rough.analysis)
+    assert m.n_translation == 2
+    assert m.n_floppy == m.counting
+
+
+def test_sparse_lowest_modes_match_dense(frictionless):
+    import roughjam.mechanics as mech
+    dense = modes(frictionless.config, frictionless.surface, frictionless.analysis)
+    limit = mech.DENSE_LIMIT
+    mech.DENSE_LIMIT = 10
+    try:
+        sparse = modes(frictionless.config, frictionless.surface, frictionless.analysis, k=8)
+    finally:
+        mech.DENSE_LIMIT = limit
+    assert np.allclose(sparse.eigenvalues[2:], dense.eigenvalues[2:8], rtol=1e-8)
+    assert sparse.n_zero == 2
+
+
+@pytest.mark.parametrize("n, mu, eps, p", [(2, 0.0, 0.25, 1e-3), (10000, 1.0, 0.01, 1e-5),
+                                           (100, 1.0, 0.1, 1e-3)])
+def test_moduli_equal_finite_strain_moduli(n, mu, eps, p):
+    s = TriangleSurface(n=n, mu=mu, eps=eps)
+    state = compress(jam(s, JamParams(N=32), seed=1), [p])[0]
+    assert abs(state.analysis.measurements.pressure / p - 1) < 0.01
+    m = state.moduli
+    B, G_simple, G_pure, residual = finite_strain_moduli(state.config, s, state.analysis.rattler,
+                                                         delta=1e-9)
+    assert residual < 1e-13
+    for ours, ref in ((m.bulk, B), (m.shear_simple, G_simple), (m.shear_pure, G_pure)):
+        assert abs(ours - ref) <= 0.01 * abs(ref)
+    assert m.bulk < m.bulk_affine and m.shear_simple < m.shear_simple_affine
+
+
+def test_moduli_of_a_packing_and_of_its_parts_agree(frictionless):
+    assert moduli(frictionless) == moduli_of(frictionless.config, frictionless.surface,
+                                             frictionless.analysis)
+
+
+def test_frictionless_shear_modulus_vanishes_relative_to_bulk_at_jamming():
+    """Small version of the scaling check (the full one: studies/mechanics.py)."""
+    s = TriangleSurface(n=2, mu=0.0, eps=0.25)
+    ps = [1e-5, 1e-2]
+    ratio = np.zeros((3, 2))
+    for seed in range(3):
+        states = compress(jam(s, JamParams(N=64), seed=seed), ps)
+        ratio[seed] = [st.moduli.shear / st.moduli.bulk for st in states]
+    mean = ratio.mean(axis=0)
+    assert mean[0] < 0.5 * mean[1]
+    assert np.all(ratio[:, 1] > 0)
+
+
+def test_mechanical_coordinates():
+    r = np.array([False, True, False])
+    assert list(mechanical_coordinates(TriangleSurface(n=2, mu=0.0, eps=0.25), r)) == [0, 1, 6, 7]
+    assert list(mechanical_coordinates(TriangleSurface(), r)) == [0, 1, 2, 6, 7, 8]
+
+
+def run_cli(argv, capsys):
+    from roughjam.cli import main
+    code = main(argv)
+    return code, capsys.readouterr()
+
+
+@pytest.fixture(scope="module")
+def packing_files(tmp_path_factory, frictionless):
+    import dataclasses
+    from roughjam.storage import save_packing
+    d = tmp_path_factory.mktemp("packings")
+    failed = dataclasses.replace(frictionless, status="failed", reason="test", analysis=None)
+    return save_packing(d / "jammed.h5", frictionless), save_packing(d / "failed.h5", failed)
+
+
+@pytest.mark.parametrize("case", ["failed", "below", "syntax", "missing"])
+def test_pressure_command_rejects_bad_input(case, packing_files, tmp_path, capsys):
+    jammed, failed = packing_files
+    argv = {"failed": [str(failed), "--p", "1e-5"],
+            "below": [str(jammed), "--p", "1e-12:1e-4:3"],
+            "syntax": [str(jammed), "--p", "1e-5:1e-4"],
+            "missing": [str(tmp_path / "none.h5"), "--p", "1e-5"]}[case]
+    code, out = run_cli(["pressure", *argv, "-o", str(tmp_path / "out")], capsys)
+    assert code == 2
+    assert out.err.startswith("roughjam: error: ") and out.err.count("\n") == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_pressure_command_writes_states(packing_files, tmp_path, capsys):
+    import json
+    from roughjam.storage import load_packing
+    jammed, _ = packing_files
+    out = tmp_path / "out"
+    code, _ = run_cli(["pressure", str(jammed), "--p", "1e-5:1e-3:3", "-o", str(out)], capsys)
+    assert code == 0
+    states = json.loads((out / "pressure.json").read_text())["states"]
+    assert [round(s["target_pressure"], 9) for s in states] == [1e-5, 1e-4, 1e-3]
+    for s in states:
+        assert abs(s["pressure"] / s["target_pressure"] - 1) < 2e-3 and s["converged"]
+        p = load_packing(out / s["file"])
+        assert abs(p.analysis.measurements.pressure - s["pressure"]) < 1e-12
+    assert states[0]["phi"] < states[1]["phi"] < states[2]["phi"]
+    code, err = run_cli(["pressure", str(jammed), "--p", "1e-5", "-o", str(out)], capsys)
+    assert code == 2 and "--overwrite" in err.err
+
+
+def test_compress_rejects_bad_targets(frictionless):
+    from roughjam.pressure import PressureParams
+    with pytest.raises(ValueError, match="strictly increasing"):
+        compress(frictionless, [1e-4, 1e-5])
+    with pytest.raises(ValueError, match="exceed the packing's own p"):
+        compress(frictionless, [1e-12])
+    with pytest.raises(ValueError, match="growth must be > 1"):
+        PressureParams(growth=1.0)
+
+
+def test_compressed_states_are_force_balanced_and_denser(rough):
+    states = compress(rough, [1e-7, 1e-6])
+    for st in states:
+        m = st.analysis.measurements
+        assert st.converged and m.max_residual < 1e-24
+        assert abs(m.pressure / st.target - 1) < 2e-3
+        assert st.n_zero_modes >= 2 and np.all(st.lowest_modes > 0)
+    assert rough.config.phi < states[0].config.phi < states[1].config.phi
