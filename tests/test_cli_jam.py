@@ -90,3 +90,11 @@ def test_progress_on_a_terminal_shows_elapsed_time_and_phi_on_its_gauge(monkeypa
     progress(dict(phi=0.5, energy_per_particle=1e-17, dphi=-5e-5, flips=2))
     err = capsys.readouterr().err
     assert " s  phi 0.500000 [###########" in err and "|dphi| 5.0e-05  flips 2" in err
+
+
+def test_a_reader_that_goes_away_loses_no_packing(tmp_path):
+    """``roughjam jam ... | head -1``: the packing is still written, without a traceback."""
+    out = tmp_path / "p.h5"
+    r = subprocess.run(f"{sys.executable} -m roughjam jam --N 8 --mu 0 -o {out} | head -c 1",
+                       shell=True, capture_output=True, text=True, timeout=300)
+    assert "Traceback" not in r.stderr and load_packing(out).jammed

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..surfaces import PROFILES, surface_class
 from . import coulomb
-from .usage import UsageError
+from .usage import UsageError, emit
 from .export import add_trajectory_arguments, trajectory_observer
 from .paths import check_output
 from .progress import JamProgress
@@ -116,7 +116,7 @@ def run(args) -> int:
     if args.output is not None:
         summary["file"] = str(args.output)
     shown = dict(summary, surface=surface.to_attrs())
-    print(json.dumps(summary) if args.json else text_summary(shown), flush=True)
+    emit(json.dumps(summary) if args.json else text_summary(shown))
     failed = observer is not None and observer.error is not None
     if failed:
         print(f"roughjam: error: {observer.error}", file=sys.stderr)
