@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgba
 from matplotlib.image import imread
 
-from roughjam import Configuration, SineSurface, TriangleSurface
+from roughjam import Configuration, TriangleSurface
 from roughjam.cli import main
 from roughjam.draw import (MOBILISED_COLOUR, Region, body_outline, contact_segments,
                            draw_packing, image_shifts, outlines, profile, wrapped)

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numba as nb
-import numpy as np
 
 from . import checks, kernels
 from .neighbours import build_pairs, displacement_limit, max_displacement2
