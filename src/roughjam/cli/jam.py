@@ -61,6 +61,19 @@ def surface_from_args(args):
     return cls(**given)
 
 
+def shown_parameters(surface) -> dict:
+    """The model's parameters for the summary line: its profile, the required ones and those
+    that differ from their defaults (a triangle or a sine shows them all)."""
+    from dataclasses import MISSING, fields
+
+    required = getattr(surface, "REQUIRED", None)
+    attrs = surface.to_attrs()
+    keep = {"profile"} | {f.name for f in fields(surface)
+                          if required is None or f.name in required or f.default is MISSING
+                          or attrs[f.name] != f.default}
+    return {k: v for k, v in attrs.items() if k in keep}
+
+
 def text_summary(s: dict) -> str:
     surface = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                        for k, v in s["surface"].items())
@@ -115,7 +128,7 @@ def run(args) -> int:
     summary = packing.summary()
     if args.output is not None:
         summary["file"] = str(args.output)
-    shown = dict(summary, surface=surface.to_attrs())
+    shown = dict(summary, surface=shown_parameters(surface))
     emit(json.dumps(summary) if args.json else text_summary(shown))
     failed = observer is not None and observer.error is not None
     if failed:
