@@ -7,8 +7,8 @@ import pytest
 
 from roughjam import SineSurface, TriangleSurface
 from roughjam.cli import main
-from roughjam.plots import (figure3, force_ratios, jammed_rows, make_figures, point_means,
-                            write_figures)
+from roughjam.plots import (figure3, figure4, figure5, force_ratios, jammed_rows, make_figures,
+                            point_means, write_figures)
 from roughjam.protocol import JamParams, jam
 from roughjam.storage import save_packing
 
@@ -164,3 +164,25 @@ def test_a_results_table_without_a_profile_column_is_read_as_triangles(sweep, tm
     table.to_csv(tmp_path / "results.csv", index=False)
     rows = jammed_rows(tmp_path)
     assert len(rows) == len(table) - 1 and (rows.profile == "triangle").all()
+
+
+def test_the_coulomb_baseline_joins_figs_3_4_and_5d(sweep, tmp_path):
+    from roughjam.coulomb import CoulombModel
+
+    root, table, _ = sweep
+    res = subset(sweep, tmp_path / "res", lambda r: True)
+    rows = [table]
+    for seed in (0, 1):
+        p = jam(CoulombModel(mu=1.0), JamParams(N=16), seed)
+        assert p.jammed, p.reason
+        name = f"packings/coulomb_mu1_seed{seed}.h5"
+        save_packing(res / name, p)
+        rows.append(pd.DataFrame([dict(p.summary(), file=name)]))
+    pd.concat(rows).to_csv(res / "results.csv", index=False)
+    df = jammed_rows(res)
+    fig3, fig4 = figure3(df), figure4(df, res)[0]
+    for fig in (fig3[0], fig4):
+        labels = fig.axes[0].get_legend_handles_labels()[1]
+        assert "Coulomb" in labels
+    fig5, _ = figure5(df, res)
+    assert r"Coulomb $\mu = 1$" in fig5.axes[3].get_legend_handles_labels()[1]

@@ -6,11 +6,12 @@ point is the mean over seeds with its standard error as the error bar.
 
     fig2  the profile f(theta) (no simulation)
     fig3  z_J(mu), phi_J(mu) at eps = 0.1, one curve per n (and one per n of the
-          sine profile, if the sweep has one)
+          sine profile, if the sweep has one); the Coulomb baseline as a dashed curve
     fig4  z_J(mu), phi_J(mu) at n = 10^4, one curve per eps, with the theory line
-          z_J = 4 - CDF_inf(mu) (paper Eq. 11; CDF_inf from mu = 4, eps = 0.01)
+          z_J = 4 - CDF_inf(mu) (paper Eq. 11; CDF_inf from mu = 4, eps = 0.01) and the
+          Coulomb baseline
     fig5  CDFs of |f_t/(mu f_n)| at n = 10^4 for eps = 0.25, 0.1, 0.01, and of
-          |f_t/f_n| at eps = 0.01, one curve per mu
+          |f_t/f_n| at eps = 0.01, one curve per mu (the Coulomb baseline's dashed in (d))
     fig6  n_m against z_J at n = 10^4, one marker set per eps, with n_m = z_J - 3
     packing_<surface name>  pictures of example packings (``draw.example_points``: on
           the paper's grid n = 10^4 at mu = 0.01, 1, 10 and n = 10 at mu = 1)
@@ -86,6 +87,26 @@ def jammed_rows(results_dir: str | os.PathLike) -> pd.DataFrame:
 def triangles(df: pd.DataFrame) -> pd.DataFrame:
     """The rows of the paper's triangle profile."""
     return df[df["profile"] == TriangleSurface.profile]
+
+
+COULOMB = "coulomb"
+
+
+def coulomb_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the Coulomb-friction baseline (``coulomb.CoulombModel``), mu > 0."""
+    return df[(df["profile"] == COULOMB) & (df["mu"] > 0)]
+
+
+def _coulomb_curve(axes, df: pd.DataFrame) -> None:
+    """The Coulomb baseline's z_J(mu) and phi_J(mu) on axes[0] and axes[1], if it has rows."""
+    rows = coulomb_rows(df)
+    if rows.empty:
+        return
+    means = point_means(rows, ["mu"]).sort_values("mu")
+    for ax, col in zip(axes, ("z_J", "phi_J")):
+        _errorbars(ax, means["mu"], means[col], "Coulomb", "x", yerr=means[f"{col}_err"],
+                   color="k", ls="--")
+        ax.legend(fontsize="small")
 
 
 def select(df: pd.DataFrame, **values) -> pd.DataFrame:
@@ -228,8 +249,10 @@ def figure3(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
     rows = rows.assign(curve=[f"$n = {n:g}$" if p == TriangleSurface.profile else f"{p}, $n = {n:g}$"
                               for p, n in zip(rows["profile"], rows["n"])])
     fig = Figure(figsize=(8, 3.2), layout="constrained")
-    _vs_mu(fig.subplots(1, 2), point_means(rows, ["profile", "n", "curve", "mu"]), "curve",
-           lambda c: c)
+    axes = fig.subplots(1, 2)
+    rough = rows[rows["profile"] != COULOMB]
+    _vs_mu(axes, point_means(rough, ["profile", "n", "curve", "mu"]), "curve", lambda c: c)
+    _coulomb_curve(axes, df)
     fig.suptitle(rf"$\varepsilon = {EPS_FIG3:g}$", fontsize="medium")
     return fig, []
 
@@ -242,6 +265,7 @@ def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     fig = Figure(figsize=(8, 3.2), layout="constrained")
     axes = fig.subplots(1, 2)
     _vs_mu(axes, point_means(rows, ["eps", "mu"]), "eps", lambda e: rf"$\varepsilon = {e:g}$")
+    _coulomb_curve(axes, df)
     theory = select(rows, mu=THEORY_MU, eps=THEORY_EPS)
     lost = missing_files(results_dir, theory)
     ratios = force_ratios(results_dir, theory) if not lost else np.empty(0)
@@ -286,8 +310,21 @@ def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
             ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
             messages.append(f"fig5: panel ({tag}) needs n={N_ROUGH}, eps={eps:g} at several mu "
                             "(found none)")
+    _coulomb_cdfs(axes[3], df, results_dir, colours)
     axes[3].set_xscale("log")
     return fig, messages
+
+
+def _coulomb_cdfs(ax, df: pd.DataFrame, results_dir, colours: dict) -> None:
+    """Dashed CDFs of |f_t/f_n| of the Coulomb baseline, per mu, on Fig. 5(d)."""
+    rows = coulomb_rows(df)
+    rows = rows[~rows["file"].astype(str).isin(missing_files(results_dir, rows))]
+    for mu, sub in rows.groupby("mu"):
+        x, y = ecdf(force_ratios(results_dir, sub))
+        ax.step(x, y, where="post", color=colours.get(mu, "0.4"), lw=1.0, ls="--",
+                label=rf"Coulomb $\mu = {mu:g}$")
+    if not rows.empty:
+        ax.legend(fontsize="x-small")
 
 
 def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
