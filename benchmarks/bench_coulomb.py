@@ -4,7 +4,7 @@ The MD step is timed on the jammed Coulomb packing compressed by 1e-3 in phi (ev
 loaded) and left to oscillate without damping (with damping the velocities of a long run
 decay into subnormal numbers, whose arithmetic is many times slower, which no jam meets: a
 relaxation stops at kinetic energies ~1e-20), against one FIRE iteration of the rough engine
-(n = 1e4, mu = 1, eps = 0.1; ``Workspace.minimise``, so ``minimiser.fire_loop``) on the same
+(n = 1e4, mu = 1, eps = 0.1; ``Fire.minimise``, so ``fire.fire_loop``) on the same
 configuration, in the same run (best of 5 each; the machine may be shared: compare ratios).
 Usage: python benchmarks/bench_coulomb.py [--N 128] [--mu 1] [--seed 0] [--steps 200000]
                                          [--max-md-steps 10000000]
@@ -17,16 +17,9 @@ import roughjam as rj
 from roughjam.coulomb import CoulombModel, CoulombWorkspace
 from roughjam.protocol import JamParams, jam
 
+from bench_engine import best_of  # noqa: E402  (benchmarks/ is on the path)
+
 TRIALS = 5
-
-
-def best_of(f, trials=TRIALS):
-    times = []
-    for _ in range(trials):
-        t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def compressed(config, dphi=1e-3):
@@ -41,15 +34,16 @@ def md_step(config, model, steps):
     workspace each trial."""
     CoulombWorkspace(config, model).run(10)                      # compile
     spaces = iter([CoulombWorkspace(config, model) for _ in range(TRIALS)])
-    return best_of(lambda: next(spaces).run(steps)) / steps
+    return best_of(lambda: next(spaces).run(steps), TRIALS) / steps
 
 
 def fire_iteration(config, surface, iterations):
-    fire = rj.FireParams(tol=1e-300, max_iter=iterations)
+    params = rj.FireParams(tol=1e-300, max_iter=iterations)
+    fire = rj.Fire(params)
     plain = rj.Configuration(config.positions, config.angles, config.radii, config.box_length)
-    done = rj.Workspace(plain, surface, fire).minimise().iterations
-    spaces = iter([rj.Workspace(plain, surface, fire) for _ in range(TRIALS)])
-    return best_of(lambda: next(spaces).minimise()) / done
+    done = fire.minimise(rj.System(plain, surface, params.skin), surface).fire_steps
+    spaces = iter([rj.System(plain, surface, params.skin) for _ in range(TRIALS)])
+    return best_of(lambda: fire.minimise(next(spaces), surface), TRIALS) / done
 
 
 def main():
@@ -67,7 +61,7 @@ def main():
     p = jam(model, JamParams(N=a.N), seed=a.seed)
     jam_s = time.perf_counter() - t
     print(f"Coulomb jam N={a.N} mu={a.mu:g} seed={a.seed}: {p.status} {p.reason} in {jam_s:.1f} s, "
-          f"{p.fire_iterations} MD steps ({1e6 * jam_s / max(p.fire_iterations, 1):.2f} us per "
+          f"{p.md_steps} MD steps ({1e6 * jam_s / max(p.md_steps, 1):.2f} us per "
           f"step, protocol included), {p.steps} protocol steps")
     if p.jammed:
         m = p.analysis.measurements
@@ -76,7 +70,7 @@ def main():
     c = compressed(p.config)
     md = md_step(c, CoulombModel(mu=a.mu, damping=0.0, damping_rot=0.0), a.steps)
     pairs = CoulombWorkspace(c, model).count
-    fire = fire_iteration(c, rj.Surface(n=10000, mu=1.0, eps=0.1), a.steps // 2)
+    fire = fire_iteration(c, rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), a.steps // 2)
     print(f"MD step (N={a.N}, {pairs} listed pairs): {1e6 * md:.3f} us; rough FIRE iteration "
           f"(n=1e4 mu=1 eps=0.1): {1e6 * fire:.3f} us; ratio MD / FIRE = {md / fire:.3f}")
 

@@ -9,7 +9,6 @@ linearity.
 Usage: python benchmarks/bench_mechanics.py [N ...]
 """
 import sys
-import time
 
 import numpy as np
 
@@ -20,16 +19,10 @@ from roughjam.model import Configuration
 from roughjam.protocol import JamParams, random_start
 
 SURFACES = {"frictionless": rj.smooth_disks(),
-            "rough n=1e4 mu=1 eps=0.01": rj.Surface(n=10000, mu=1.0, eps=0.01)}
+            "rough n=1e4 mu=1 eps=0.01": rj.TriangleSurface(n=10000, mu=1.0, eps=0.01)}
 
 
-def best_of(f, trials=5):
-    times = []
-    for _ in range(trials):
-        t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return min(times)
+from bench_engine import best_of  # noqa: E402  (benchmarks/ is on the path)
 
 
 def state(N, surface=None, phi=0.86, seed=0):

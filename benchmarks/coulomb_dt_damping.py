@@ -25,7 +25,7 @@ def main():
             t = time.perf_counter()
             p = jam(model, JamParams(N=a.N), seed=seed)
             wall += time.perf_counter() - t
-            steps += p.fire_iterations
+            steps += p.md_steps
             m = p.analysis.measurements if p.jammed else None
             out.append(f"phi_J={m.phi_J:.4f} z_J={m.z_J:.2f}" if m else f"failed: {p.reason}")
         print(f"dt={dt:g} b={b:g}: {steps / a.seeds / 1e6:.2f}M MD steps per jam, "

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roughjam import Surface
+from roughjam import TriangleSurface
 from roughjam.pressure import Unjammed, compress
 from roughjam.protocol import JamParams, jam
 
@@ -37,7 +37,7 @@ def run_one(name, seed, N, out: Path):
     path = out / f"{name}_s{seed}.json"
     if path.exists():
         return
-    surface = Surface(**SURFACES[name])
+    surface = TriangleSurface(**SURFACES[name])
     t = time.perf_counter()
     packing = jam(surface, JamParams(N=N), seed=seed)
     result = dict(surface=name, seed=seed, N=N, status=packing.status, states=[])

@@ -118,6 +118,35 @@ def analyse(config: Configuration, surface: Surface, rattler_threshold: int = 2)
     return Analysis(m, rattler, ct, kept)
 
 
+def contact_frames(config: Configuration, analysis: Analysis):
+    """(n, t, r, columns) of the contacts between non-rattlers, for equilibrium matrices.
+
+    n is the unit vector from i to j, t = (-n_y, n_x), r = |d|; ``columns(vec, torque)``
+    is the (3 N', contacts) matrix with +vec on j, -vec on i and ``torque`` on the
+    tau / R rows of both, the rows ordered (F_x, F_y, tau / R) per non-rattler.
+    """
+    ct, k = analysis.contacts, analysis.kept
+    row = np.cumsum(~analysis.rattler) - 1
+    i, j = ct.i[k], ct.j[k]
+    d = config.positions[j] - config.positions[i]
+    d -= config.box_length * np.round(d / config.box_length)
+    r = np.linalg.norm(d, axis=1)
+    n = d / r[:, None]
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    rows, m = 3 * int(row[-1] + 1), np.arange(len(i))
+
+    def columns(vec, torque):
+        out = np.zeros((rows, len(i)))
+        for a in range(2):
+            out[3 * row[j] + a, m] = vec[:, a]
+            out[3 * row[i] + a, m] = -vec[:, a]
+        out[3 * row[i] + 2, m] = torque
+        out[3 * row[j] + 2, m] = torque
+        return out
+
+    return n, t, r, columns
+
+
 def equilibrium_matrix(config: Configuration, surface: Surface,
                        analysis: Analysis) -> tuple[np.ndarray, np.ndarray]:
     """(A, f): the force-balance equations of the non-rattlers, A f = (F, tau / R).
@@ -140,24 +169,8 @@ def equilibrium_matrix(config: Configuration, surface: Surface,
     assumes rank A = 3 N' - 2.
     """
     ct, k = analysis.contacts, analysis.kept
-    row = np.cumsum(~analysis.rattler) - 1
     i, j = ct.i[k], ct.j[k]
-    d = config.positions[j] - config.positions[i]
-    d -= config.box_length * np.round(d / config.box_length)
-    r = np.linalg.norm(d, axis=1)
-    n = d / r[:, None]
-    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
-    rows, m = 3 * int(row[-1] + 1), np.arange(len(i))
-
-    def columns(vec, torque):
-        out = np.zeros((rows, len(i)))
-        for a in range(2):
-            out[3 * row[j] + a, m] = vec[:, a]
-            out[3 * row[i] + a, m] = -vec[:, a]
-        out[3 * row[i] + 2, m] = torque
-        out[3 * row[j] + 2, m] = torque
-        return out
-
+    n, t, r, columns = contact_frames(config, analysis)
     normal = columns(n, 0.0)
     f_n, f_t = ct.f_n[k], ct.f_t[k]
     if surface.smooth:

@@ -48,7 +48,7 @@ import numba as nb
 import numpy as np
 
 from . import checks
-from .analysis import Analysis, Measurements, find_rattlers
+from .analysis import Analysis, Measurements, contact_frames, find_rattlers
 from .model import Configuration
 from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, MinimiseResult,
                      Status)
@@ -767,23 +767,7 @@ def equilibrium_matrix(config: Configuration, model: CoulombModel,
     As ``analysis.equilibrium_matrix``: 3 N' - 2 - rank A counts the linear floppy modes.
     """
     ct, k = analysis.contacts, analysis.kept
-    row = np.cumsum(~analysis.rattler) - 1
-    i, j = ct.i[k], ct.j[k]
-    d = config.positions[j] - config.positions[i]
-    d -= config.box_length * np.round(d / config.box_length)
-    n = d / np.linalg.norm(d, axis=1)[:, None]
-    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
-    rows, m = 3 * int(row[-1] + 1), np.arange(len(i))
-
-    def columns(vec, torque):
-        out = np.zeros((rows, len(i)))
-        for a in range(2):
-            out[3 * row[j] + a, m] = vec[:, a]
-            out[3 * row[i] + a, m] = -vec[:, a]
-        out[3 * row[i] + 2, m] = torque
-        out[3 * row[j] + 2, m] = torque
-        return out
-
+    n, t, _, columns = contact_frames(config, analysis)
     normal = columns(n, 0.0)
     f_n, f_t = ct.f_n[k], ct.f_t[k]
     if model.mu == 0:
