@@ -1,7 +1,8 @@
 """Wall time and FIRE iterations of one N = 128 jam (median over seeds; prints a table).
 
-Also splits the iterations between the compression up to the first over-jammed state and
-the bisection after it.  A case name with "+lbfgs" (e.g. "eps0.01+lbfgs") runs the jam
+``profile`` splits a jam's iterations by stage (bands of phi in the compression up to the first
+over-jammed state, then the bisection); it runs the protocol's steps in Python (an observer),
+since the compiled steps report progress only by batches.  A case name with "+lbfgs" (e.g. "eps0.01+lbfgs") runs the jam
 with ``JamParams(minimiser="lbfgs")``; its iterations are force evaluations.
 Usage: python benchmarks/bench_jam.py [--seeds 5] [--cases smooth,eps0.1,eps0.01,eps0.01+lbfgs]
 """
@@ -26,13 +27,9 @@ def case(name):
 
 def one(name, N, seed):
     surface, kw = case(name)
-    steps = []
-    p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append)
-    first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
-    compress = sum(s["iterations"] for s in steps[:first + 1])
+    p = jam(surface, JamParams(N=N, **kw), seed)
     m = p.analysis.measurements if p.analysis else None
     return dict(seed=seed, status=p.status, wall=p.wall_time, iterations=(p.fire_steps + p.lbfgs_evaluations),
-                compress=compress, bisect=(p.fire_steps + p.lbfgs_evaluations) - compress,
                 phi_J=m.phi_J if m else float("nan"), z_J=m.z_J if m else float("nan"),
                 n_m=m.n_m if m else float("nan"))
 
@@ -51,17 +48,17 @@ def summary(rows) -> dict:
 
 
 def table(results) -> str:
-    lines = ["| case | seed | status | wall (s) | iterations | of which bisection | "
-             "us per iteration | phi_J | z_J | n_m |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | seed | status | wall (s) | iterations | "
+             "us per iteration | phi_J | z_J | n_m |", "|---|---|---|---|---|---|---|---|---|"]
     for name, rows in results.items():
         for r in rows:
             lines.append(f"| {name} | {r['seed']} | {r['status']} | {r['wall']:.2f} | "
-                         f"{r['iterations']} | {r['bisect']} | "
+                         f"{r['iterations']} | "
                          f"{1e6 * r['wall'] / max(r['iterations'], 1):.2f} | {r['phi_J']:.5f} | "
                          f"{r['z_J']:.3f} | {r['n_m']:.3f} |")
         s = summary(rows)
         lines.append(f"| {name} | median | {s['jammed']}/{s['runs']} jammed | {s['wall']:.2f} | "
-                     f"{s['iterations']:.0f} | | | | | |")
+                     f"{s['iterations']:.0f} | | | | |")
     return "\n".join(lines)
 
 
@@ -72,7 +69,8 @@ def profile(name, seed=0, N=128) -> str:
     """Table: FIRE iterations per band of phi during the compression, then the bisection."""
     surface, kw = case(name)
     steps = []
-    p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append)
+    p = jam(surface, JamParams(N=N, **kw), seed, progress=steps.append,
+            observer=lambda event, config, info: None)          # every step's progress
     first = next((k for k, s in enumerate(steps) if s["energy_per_particle"] > 1e-16), len(steps))
     lines = [f"{name}, seed {seed}: {(p.fire_steps + p.lbfgs_evaluations)} iterations, {p.steps} steps, "
              f"{p.wall_time:.2f} s, phi_J = {steps[-1]['phi']:.5f}", "",

@@ -57,9 +57,8 @@ The machine is shared: timings are the best of repeated runs (engine) or single 
 ### One jam, N = 128 (n = 10^4, mu = 1 for the rough cases)
 
 "smooth" is mu = 0; "+lbfgs" runs the jam with `JamParams(minimiser="lbfgs")`, whose
-iterations are force evaluations (L-BFGS's, and FIRE's where L-BFGS hands over); "of which
-bisection" counts the iterations after the first over-jammed state (the rest is the
-compression from phi = 0.1).
+iterations are force evaluations (L-BFGS's, and FIRE's where L-BFGS hands over).  With FIRE
+the steps run compiled (docs/protocol.md); the profile below splits the iterations by stage.
 
 {bench_jam.table(jams)}
 

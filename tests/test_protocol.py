@@ -2,6 +2,7 @@
 import os
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -119,6 +120,67 @@ def test_failed_jam_is_reported_not_a_packing():
     assert p.status == "failed" and "fire iteration cap" in p.reason and p.analysis is None
     p = jam(smooth_disks(), JamParams(N=32, max_steps=10), seed=0)
     assert p.status == "failed" and "max_steps" in p.reason
+
+
+def same_packing(a, b):
+    return (np.array_equal(a.config.positions, b.config.positions)
+            and np.array_equal(a.config.angles, b.config.angles)
+            and a.config.box_length == b.config.box_length
+            and (a.status, a.reason, a.steps, a.flips, a.fire_steps)
+            == (b.status, b.reason, b.steps, b.flips, b.fire_steps))
+
+
+def python_loop(**kw):
+    """``jam``'s keywords that make it take its steps in Python: an observer."""
+    return dict(kw, observer=lambda event, config, info: None)
+
+
+@pytest.mark.parametrize("surface, params, fire", [
+    (smooth_disks(), JamParams(N=32), FireParams()),
+    (smooth_disks(), JamParams(N=32, stop_below_window=False), FireParams()),
+    (smooth_disks(), JamParams(N=32, dphi_min=1e-6), FireParams()),     # |dphi| too small
+    (smooth_disks(), JamParams(N=32), FireParams(max_iter=300)),        # a minimisation fails
+    (TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32), FireParams()),
+    (TriangleSurface(n=10000, mu=1.0, eps=0.01), JamParams(N=24), FireParams(parallel_from=16)),
+])
+def test_compiled_steps_give_the_python_loops_packing_bit_for_bit(surface, params, fire):
+    compiled = jam(surface, params, 3, fire)
+    assert same_packing(compiled, jam(surface, params, 3, **python_loop(fire=fire)))
+    short = replace(params, max_steps=50)
+    assert same_packing(jam(surface, short, 3, fire), jam(surface, short, 3, **python_loop(fire=fire)))
+
+
+def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch):
+    """A pair list with no room to spare fills as the packing is compressed: the steps stop,
+    the list is enlarged and the step goes on where it stopped, to the same packing."""
+    from roughjam import system as system_module
+
+    surface, params = TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32)
+    roomy = jam(surface, params, 1)
+    builds = []
+    init, build = system_module.System.__init__, system_module.PairList.build
+
+    def tight(self, *args, **kw):
+        init(self, *args, **kw)
+        self.plist.pairs = self.plist.pairs[:self.plist.count].copy()    # full to the last pair
+
+    def counted(self, *args):
+        builds.append(len(self.pairs))
+        build(self, *args)
+
+    monkeypatch.setattr(system_module.System, "__init__", tight)
+    monkeypatch.setattr(system_module.PairList, "build", counted)
+    assert same_packing(jam(surface, params, 1), roomy)
+    assert len(set(builds)) > 1                                # the list was enlarged
+
+
+def test_compiled_steps_report_progress_by_batches():
+    seen = []
+    p = jam(smooth_disks(), JamParams(N=32), 0, progress=seen.append)
+    steps = [s["steps"] for s in seen]
+    assert steps == sorted(steps) and steps[-1] == p.steps and len(seen) < p.steps
+    assert sum(s["iterations"] for s in seen) < p.fire_steps     # the start's relaxation apart
+    assert p.params.v_low < seen[-1]["energy_per_particle"] < p.params.v_high
 
 
 def test_roughness_beyond_model_range_warns():

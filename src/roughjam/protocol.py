@@ -18,7 +18,9 @@ import numpy as np
 
 from . import checks
 from .analysis import Analysis, analyse
-from .fire import FireParams
+from .fire import Fire, FireParams
+from .fire_protocol import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
+                            START, ProtocolState, compress)
 from .lbfgs import LbfgsParams
 from .minimisers import MINIMISERS, make_minimiser
 from .model import Configuration
@@ -245,14 +247,18 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         lbfgs: LbfgsParams = LbfgsParams(), observer: Observer | None = None) -> Packing:
     """Run the protocol once; deterministic for a given seed.
 
+    With FIRE and no observer the steps run compiled (``fire_protocol.compress_loop``),
+    with the packing of the Python loop (``_python_step``) bit for bit.
+
     Args:
         surface: the surface model.
         params: the protocol; every minimisation uses ``params.minimiser``.
         fire: FIRE's parameters (with "lbfgs" too: the tolerance, the skin and the FIRE
             that L-BFGS hands over to).
         lbfgs: L-BFGS's parameters (used only with ``params.minimiser`` "lbfgs").
-        progress: called after every step with a dict (phi, energy_per_particle, dphi,
-            flips, steps, iterations).
+        progress: called with a dict (phi, energy_per_particle, dphi, flips, steps,
+            iterations) after every step, or after a batch of steps (tens of ms) when the
+            steps run compiled; ``iterations`` counts the force evaluations since the last call.
         observer: called as ``observer(event, config, info)``, for trajectories: at
             "start" (the relaxed random start), after every step's minimisation ("step"),
             at each flip of dphi after that step ("flip") and at the end ("end", with the
@@ -263,66 +269,98 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     system, minimiser = engine(surface, random_start(params, seed), params, fire, lbfgs)
     res = minimiser.minimise(system, smooth_disks())
     work = [res.fire_steps, res.lbfgs_evaluations, res.md_steps]
-    steps, flips = 0, 0
-    rad2 = float(np.sum(system.radii**2))
-    phi, dphi = system.phi, params.dphi
     floor = params.v_low * params.N if params.stop_below_window else 0.0
+    ps = ProtocolState(system.phi, params.dphi, system.L, 0.0, 0.0, START, RUNNING,
+                       float(res.status), res.energy, res.max_residual, 0.0)
 
-    def notify(event, energy, **extra):
+    def notify(event, state, **extra):
         if observer is not None:
-            observer(event, system.config, dict(phi=system.phi, energy_per_particle=energy /
-                                                params.N, step=steps, flips=flips, **extra))
+            observer(event, system.config, dict(phi=system.phi, energy_per_particle=state.energy /
+                                                params.N, step=int(state.steps),
+                                                flips=int(state.flips), **extra))
 
     def end(status, reason=""):
-        notify("end", res.energy, status=status)
+        notify("end", ps, status=status)
         config = system.config
         analysis = (analyse_packing(config, surface, params.rattler_threshold)
                     if status == "jammed" else None)
         if analysis is not None and analysis.measurements.n_rattlers == params.N:
             status, reason, analysis = "failed", (
                 f"every particle is a rattler (fewer than rattler_threshold = "
-                f"{params.rattler_threshold} contacts): no contact network at phi={phi:.6f}"), None
+                f"{params.rattler_threshold} contacts): no contact network at phi={ps.phi:.6f}"), None
         return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
-                       work[0], work[1], work[2], steps, flips, time.perf_counter() - t0,
+                       work[0], work[1], work[2], int(ps.steps), int(ps.flips),
+                       time.perf_counter() - t0,
                        roughness_warnings(surface) + minimiser_warnings(surface, params))
-
-    def add(r):
-        work[0] += r.fire_steps
-        work[1] += r.lbfgs_evaluations
-        work[2] += r.md_steps
-        return r.iterations
 
     if not res.converged:
         return end("failed", f"relaxing the random start: {stage(res)} {res.message}")
-    notify("start", res.energy)
-    while True:
-        if steps >= params.max_steps:
-            return end("failed", f"step budget max_steps={params.max_steps} exhausted at phi={phi:.6f}")
-        phi += dphi
-        L = math.sqrt(math.pi * rad2 / phi)
-        if L <= system.min_box_length:
-            return end("failed", f"box_length {L:.4g} at phi={phi:.4f} is below "
-                                 f"{system.min_box_length:.4g}, too small for N={params.N}")
-        system.set_box(L)
-        res = minimiser.minimise(system, surface, floor=floor)
-        step_iterations = add(res)
-        if res.converged and params.v_low < res.energy / params.N < params.v_high:
-            res = minimiser.minimise(system, surface, confirm=True)  # on a fresh list, as evaluate() sees it
-            step_iterations += add(res)
-        steps += 1
-        if not (res.converged or res.status == Status.BELOW_FLOOR):
-            return end("failed", f"{stage(res)} {res.message} at phi={phi:.10f} "
-                                 f"(max residual {res.max_residual:.3g})")
-        e = res.energy / params.N
-        if progress is not None:
-            progress(dict(phi=phi, energy_per_particle=e, dphi=dphi, flips=flips, steps=steps,
-                          iterations=step_iterations))
-        notify("step", res.energy)
-        if params.v_low < e < params.v_high:
-            return end("jammed")
-        if (dphi > 0 and e >= params.v_low) or (dphi < 0 and e <= params.v_low):
-            dphi = -dphi / 2
-            flips += 1
-            notify("flip", res.energy)
-            if abs(dphi) < params.dphi_min:
-                return end("failed", f"|dphi| fell below dphi_min={params.dphi_min:g} at phi={phi:.12f}")
+    notify("start", ps)
+    compiled = observer is None and isinstance(minimiser, Fire)
+    done = 0.0
+    while ps.event == RUNNING:
+        steps = ps.steps
+        if compiled:
+            ps = compress(minimiser, system, surface, params, ps, floor)
+        else:
+            ps, res = _python_step(system, minimiser, surface, params, ps, floor, work, notify)
+        if progress is not None and ps.steps > steps:
+            progress(dict(phi=ps.phi, energy_per_particle=ps.energy / params.N, dphi=ps.dphi,
+                          flips=int(ps.flips), steps=int(ps.steps),
+                          iterations=int(ps.iterations - done)))
+            done = ps.iterations
+    if compiled:
+        work[0] += int(ps.iterations)
+    return end(*_outcome(ps, system, params, "fire" if compiled or res is None else stage(res)))
+
+
+def _outcome(ps: ProtocolState, system: System, params: JamParams, minimiser: str) -> tuple:
+    """(status, reason) of a jam that stopped on ``ps.event``."""
+    phi, event = ps.phi, int(ps.event)
+    if event == JAMMED:
+        return ("jammed",)
+    if event == MAX_STEPS:
+        return "failed", f"step budget max_steps={params.max_steps} exhausted at phi={phi:.6f}"
+    if event == SMALL_BOX:
+        L = math.sqrt(math.pi * float(np.sum(system.radii**2)) / phi)
+        return "failed", (f"box_length {L:.4g} at phi={phi:.4f} is below "
+                          f"{system.min_box_length:.4g}, too small for N={params.N}")
+    if event == DPHI_MIN:
+        return "failed", f"|dphi| fell below dphi_min={params.dphi_min:g} at phi={phi:.12f}"
+    return "failed", (f"{minimiser} {Status(int(ps.status)).message} at phi={phi:.10f} "
+                      f"(max residual {ps.max_residual:.3g})")
+
+
+def _python_step(system, minimiser, surface, params, ps, floor, work, notify):
+    """One step of the protocol in Python, for any minimiser: ``compress_loop``'s step,
+    with the observer told of it.  ``work`` gains the step's FIRE steps, L-BFGS
+    evaluations and MD steps.  Returns (ProtocolState, the last MinimiseResult or None)."""
+    if ps.steps >= params.max_steps:
+        return ps._replace(event=MAX_STEPS), None
+    phi = ps.phi + ps.dphi
+    L = math.sqrt(math.pi * float(np.sum(system.radii**2)) / phi)
+    if L <= system.min_box_length:
+        return ps._replace(phi=phi, event=SMALL_BOX), None
+    system.set_box(L)
+    results = [minimiser.minimise(system, surface, floor=floor)]
+    res = results[0]
+    if res.converged and params.v_low < res.energy / params.N < params.v_high:
+        res = minimiser.minimise(system, surface, confirm=True)  # on a fresh list, as evaluate() sees it
+        results.append(res)
+    for r in results:
+        work[:] = [w + d for w, d in zip(work, (r.fire_steps, r.lbfgs_evaluations, r.md_steps))]
+    ps = ps._replace(phi=phi, L=L, steps=ps.steps + 1, status=float(res.status), energy=res.energy,
+                     max_residual=res.max_residual,
+                     iterations=ps.iterations + sum(r.iterations for r in results))
+    if not (res.converged or res.status == Status.BELOW_FLOOR):
+        return ps._replace(event=NOT_CONVERGED), res
+    notify("step", ps)
+    e = res.energy / params.N
+    if params.v_low < e < params.v_high:
+        return ps._replace(event=JAMMED), res
+    if (ps.dphi > 0 and e >= params.v_low) or (ps.dphi < 0 and e <= params.v_low):
+        ps = ps._replace(dphi=-ps.dphi / 2, flips=ps.flips + 1)
+        notify("flip", ps)
+        if abs(ps.dphi) < params.dphi_min:
+            return ps._replace(event=DPHI_MIN), res
+    return ps, res
