@@ -40,6 +40,18 @@ last build.  When the list is rebuilt inside the FIRE loop the stored force is r
 the new list, so the convergence test always sees the exact force.  Per FIRE step this list
 was about 6-10x faster than jax-md's all-pairs ``smap.pair`` at N = 128.
 
+Two jax-md drivers run the same algorithm.  "jax-md" (``JaxMDJammer.jam``) repeats the
+protocol loop in Python with one jitted call per minimisation; "jax-md jit"
+(``JaxMDJammer.jam_jit``) puts the protocol's loop inside jit too (``lax.while_loop`` over
+the steps around the ``lax.while_loop`` over FIRE steps, the bisection in ``jnp.where``), so
+that a jam is one call after the start's relaxation, as a jax-md user aiming at speed would
+write it.  The jitted loop removes the per-minimisation dispatch and host transfer (a jam has
+about 7400 minimisations, most of a few FIRE steps below phi ~ 0.7): it made the jam 1.8 times
+faster (7.9 s against 14.3 s for seed 0 in one run on this machine).  Both drivers take the
+same phi and box sequence to rounding (XLA may reorder the box arithmetic), hence slightly
+different iteration counts and the same phi_J to 5-6 digits.  The ratio quoted is against the
+faster of the two for each seed.
+
 jax-md's FIRE (jax_md/minimize.py, ``fire_descent``) is Bitzek et al.'s 2006 FIRE with
 velocity Verlet, not FIRE 2.0 as in roughjam (semi-implicit Euler, mixing before the move, half
 step back on uphill motion, dt_min): the power test and mixing come after the full step, and on
@@ -170,6 +182,43 @@ class JaxMDJammer:
             return state.position, new, out
 
         self._relax = jax.jit(relax)
+
+        p, rad2 = params, float(np.sum(self.radii ** 2))
+        min_L = 2.0 * (self.list_cutoff + self.skin)
+
+        def protocol(R, L, nbrs, max_iter):
+            """The whole protocol from a relaxed start in one jitted loop (``jam_jit``):
+            returns (R, L, list, [event, phi, steps, flips, iterations]); event 1 jammed,
+            2 failed, 3 the list overflowed."""
+            def cond(c):
+                return c[-1] == 0
+
+            def body(c):
+                R, L, nbrs, L_build, phi, dphi, steps, flips, its, event = c
+                phi_new = phi + dphi
+                L_new = jnp.sqrt(jnp.pi * rad2 / phi_new)
+                rebuild = L_new / L_build < self.s_min
+                R1, new, out = relax(R, L_new / L, L_new, nbrs, rebuild, max_iter)
+                V, res, it, overflow, rebuilt = out[0], out[1], out[2], out[3], out[4]
+                e = V / p.N
+                flip = ((dphi > 0) & (e >= p.v_low)) | ((dphi < 0) & (e <= p.v_low))
+                dphi_new = jnp.where(flip, -dphi / 2, dphi)
+                event = jnp.select(
+                    [overflow > 0, steps >= p.max_steps, L_new <= min_L, ~(res < tol),
+                     (p.v_low < e) & (e < p.v_high), jnp.abs(dphi_new) < p.dphi_min],
+                    [3, 2, 2, 2, 1, 2], 0)
+                return (R1, L_new, new, jnp.where(rebuilt > 0, L_new, L_build), phi_new, dphi_new,
+                        steps + 1, flips + flip, its + it, event)
+
+            phi0 = jnp.pi * rad2 / L ** 2
+            c = lax.while_loop(cond, body, (R, L, nbrs, L, phi0, jnp.float64(p.dphi),
+                                            jnp.int64(0), jnp.int64(0), jnp.float64(0.0),
+                                            jnp.int64(0)))
+            R, L, nbrs, _, phi, _, steps, flips, its, event = c
+            return R, L, nbrs, jnp.stack([event.astype(jnp.float64), phi, steps.astype(jnp.float64),
+                                          flips.astype(jnp.float64), its])
+
+        self._protocol = jax.jit(protocol)
         # one host-side list function and one template (their static fields key the jit cache)
         cfg = random_start(params, 0)
         disp, _ = space.periodic(cfg.box_length)
@@ -252,6 +301,32 @@ class JaxMDJammer:
                     return end("failed", f"|dphi| fell below dphi_min={p.dphi_min:g} at phi={phi:.12f}")
 
 
+    def jam_jit(self, seed):
+        """``jam`` with the protocol's loop inside jit as well (``protocol``): one call per
+        jam after the start's relaxation; a list that overflows is grown and the jam rerun."""
+        t0 = time.perf_counter()
+        p = self.params
+        while True:
+            self.reset()
+            cfg = random_start(p, seed)
+            L = cfg.box_length
+            R, V, res, it = self.minimise(jnp.asarray(cfg.positions), L, L)
+            if not res < FIRE.tol:
+                return dict(status="failed", reason="relaxing the random start", phi_J=float("nan"),
+                            fire_iterations=it, wall_time=time.perf_counter() - t0)
+            R, L, nbrs, out = self._protocol(R, L, self.nbrs, FIRE.max_iter)
+            event, phi, steps, flips, its = np.asarray(out).tolist()
+            if event != 3:
+                break
+            self.capacity = int(1.5 * self.capacity)
+            self.reallocations += 1
+            self._template = self._make_template(self.capacity, cfg)
+        return dict(status="jammed" if event == 1 else "failed", reason="" if event == 1 else
+                    f"failed at phi={phi:.10f} after {steps:.0f} steps", phi_J=phi if event == 1
+                    else float("nan"), fire_iterations=it + int(its), steps=int(steps),
+                    flips=int(flips), wall_time=time.perf_counter() - t0)
+
+
 def mean_se(xs):
     xs = [x for x in xs if math.isfinite(x)]
     if not xs:
@@ -286,38 +361,44 @@ def main():
     warm = random_start(params, 10 ** 6)
     jm.minimise(jnp.asarray(warm.positions), warm.box_length, warm.box_length, max_iter=100)
     t_jm = time.perf_counter() - t
+    t = time.perf_counter()
+    jm.jam_jit(10 ** 6)
+    t_jit = time.perf_counter() - t
     n_compiled = jm.compiled_variants()
     jm.forced_rebuilds = 0
     print(f"warm-up (not timed below): roughjam jam N=16 seed 0 ({t_rj:.1f} s, numba kernels cached "
           f"or compiled); jax-md one FIRE run capped at 100 steps on seed 10^6's start at N={a.N} "
-          f"({t_jm:.1f} s, jit compilation)")
+          f"({t_jm:.1f} s, jit compilation); jax-md whole protocol in jit, seed 10^6 ({t_jit:.1f} s)")
     print(f"jax-md: fire_descent defaults, float64, lax.while_loop per minimisation, OrderedSparse "
           f"neighbour list (capacity {jm.capacity}, range {jm.list_cutoff} + skin {jm.skin}, no cell list, "
           f"kept across box changes); each jam run {a.repeats} times on each side, the shortest time counts")
     print()
     hdr = (f"{'seed':>4} {'rj s':>8} {'jaxmd s':>9} {'ratio':>7} {'rj FIRE its':>12} "
            f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}"
-           f" {'rj default s':>12} {'its':>8} {'phi_J':>9}")
+           f" {'rj default s':>12} {'its':>8} {'phi_J':>9} {'jit s':>7} {'jit its':>8} {'jit phi_J':>9}")
     print(hdr, flush=True)
     rows = []
     literal = JamParams(N=a.N, stop_below_window=False)
     for seed in range(a.seeds):
         runs = [(jam(rj.smooth_disks(), literal, seed), jam(rj.smooth_disks(), params, seed),
-                 jm.jam(seed)) for _ in range(a.repeats)]
-        p, d, q = runs[-1]
+                 jm.jam(seed), jm.jam_jit(seed)) for _ in range(a.repeats)]
+        p, d, q, w = runs[-1]
         r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
         d_phi = d.analysis.measurements.phi_J if d.jammed else float("nan")
         row = dict(seed=seed, rj_t=min(r[0].wall_time for r in runs),
                    jm_t=min(r[2]["wall_time"] for r in runs), rj_it=(p.fire_steps + p.lbfgs_evaluations),
                    jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"],
-                   d_t=min(r[1].wall_time for r in runs), d_it=(d.fire_steps + d.lbfgs_evaluations), d_phi=d_phi)
+                   d_t=min(r[1].wall_time for r in runs), d_it=(d.fire_steps + d.lbfgs_evaluations), d_phi=d_phi,
+                   w_t=min(r[3]["wall_time"] for r in runs), w_it=w["fire_iterations"], w_phi=w["phi_J"])
         rows.append(row)
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
               f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
               f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {d.wall_time:>12.2f} "
-              f"{(d.fire_steps + d.lbfgs_evaluations):>8} {d_phi:>9.6f}", flush=True)
+              f"{(d.fire_steps + d.lbfgs_evaluations):>8} {d_phi:>9.6f} {row['w_t']:>7.2f} "
+              f"{row['w_it']:>8} {row['w_phi']:>9.6f}", flush=True)
         for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"]),
+                                     ("jax-md jit", w["status"], w["reason"]),
                                      ("roughjam default", d.status, d.reason)):
             if status != "jammed":
                 print(f"     {name} seed {seed} failed: {reason}", flush=True)
@@ -332,10 +413,17 @@ def main():
     print(f"roughjam's default protocol (unjammed minimisations stop at V/N < v_low; not the jax-md "
           f"algorithm): median {med('d_t'):.2f} s, {med('d_it'):.0f} FIRE iterations; median ratio "
           f"jax-md/that {statistics.median(r['jm_t'] / r['d_t'] for r in rows):.1f}")
+    best = [min(r["jm_t"], r["w_t"]) for r in rows]
+    print(f"jax-md with the whole protocol in jit: median {med('w_t'):.2f} s, {med('w_it'):.0f} FIRE "
+          f"iterations; the faster jax-md driver per seed against roughjam: median ratio "
+          f"{statistics.median(b / r['rj_t'] for b, r in zip(best, rows)):.1f} (every minimisation to "
+          f"the tolerance), {statistics.median(b / r['d_t'] for b, r in zip(best, rows)):.1f} "
+          f"(roughjam's default protocol)")
     print(f"median time per FIRE iteration: roughjam "
           f"{statistics.median(1e6 * r['rj_t'] / r['rj_it'] for r in rows):.2f} us, jax-md "
           f"{statistics.median(1e6 * r['jm_t'] / r['jm_it'] for r in rows):.2f} us")
-    for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi"), ("roughjam default", "d_phi")):
+    for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi"), ("jax-md jit", "w_phi"),
+                    ("roughjam default", "d_phi")):
         m, se = mean_se([r[k] for r in rows])
         print(f"phi_J {name:<16}: {m:.6f} +- {se:.6f} (mean +- standard error, "
               f"{sum(math.isfinite(r[k]) for r in rows)} jammed of {len(rows)})")
