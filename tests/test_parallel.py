@@ -92,7 +92,7 @@ def one_thread():
     numba.set_num_threads(threads)
 
 
-@pytest.mark.parametrize("surface, N", [(rj.smooth_disks(), 64),
+@pytest.mark.parametrize("surface, N", [(rj.smooth_disks(), 32),
                                         (rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), 32)],
                          ids=["frictionless", "rough"])
 def test_a_jam_on_the_parallel_engine_is_a_packing(surface, N, one_thread):

@@ -275,7 +275,7 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
     return total
 
 
-PAIR_BLOCK = 1024        # pairs per task of the parallel pair loop and per partial energy
+PAIR_BLOCK = 256         # pairs per task of the parallel pair loop and per partial energy
 PARTICLE_BLOCK = 256     # particles per task of the parallel loops over particles
 
 
