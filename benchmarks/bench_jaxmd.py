@@ -28,7 +28,7 @@ sigma_ij = R_i + R_j.  Real coordinates in ``space.periodic(L)``, where the side
 argument of the jitted minimiser (the space and the neighbour-list functions are built inside
 it from the traced L), so a new box costs no recompilation and no box transform of
 ``space.periodic_general``, and positions are rescaled affinely as roughjam does.  A half
-(``OrderedSparse``) neighbour list of fixed capacity 4N without a cell list (a cell list
+(``OrderedSparse``) neighbour list of fixed capacity 3N without a cell list (a cell list
 allocated for one box does not follow a box that changes every step, and at N = 128 it built
 no faster): its O(N^2) build costs about 0.5 ms here, more than 20 FIRE steps, so instead of
 rebuilding it after every box change as roughjam does (its cell-list build is cheap) the list
@@ -38,7 +38,11 @@ rebuild test (a particle moved by skin/2) sees only the non-affine motion, and a
 forced only when the box has shrunk by more than (1.4 + skin)/(1.4 + margin + skin) since the
 last build.  When the list is rebuilt inside the FIRE loop the stored force is recomputed with
 the new list, so the convergence test always sees the exact force.  Per FIRE step this list
-was about 6-10x faster than jax-md's all-pairs ``smap.pair`` at N = 128.
+was about 6-10x faster than jax-md's all-pairs ``smap.pair`` at N = 128.  With the whole
+protocol in jit (below), seed 0 on an idle machine: capacity 3N 5.6 s, 4N 6.0 s (the padded
+entries are evaluated too); skin 0.05, 0.1, 0.2 with margin 0.1: 6.1, 6.0, 5.9 s; margin 0.2:
+6.2 s.  A list that overflows is grown by half and the minimisation (or the jam) run again,
+which the output counts.
 
 Two jax-md drivers run the same algorithm.  "jax-md" (``JaxMDJammer.jam``) repeats the
 protocol loop in Python with one jitted call per minimisation; "jax-md jit"
@@ -114,7 +118,7 @@ class JaxMDJammer:
     """
 
     def __init__(self, params: JamParams, skin: float = SKIN, margin: float = MARGIN,
-                 capacity_per_particle: int = 4):
+                 capacity_per_particle: int = 3):
         self.params = params
         self.radii = params.radii()
         self.N = params.N
