@@ -5,7 +5,9 @@ damping, k_t / k_n) against the default (b = 0.05, no local damping, k_t = 1), p
 
 Prints one markdown row per (variant, mu): jammed / failed seeds, phi_J, z_J and n_m (mean
 +- standard error) and their shift from the default in combined standard errors, then the
-spread of phi_J over the viscous dampings as a systematic uncertainty.
+spread of phi_J over the viscous dampings as a systematic uncertainty, then the paired
+comparison: per (variant, mu), the mean +- standard error of the differences from the
+default on the seeds that jammed in both, with the median MD steps per jam.
 """
 import sys
 
@@ -26,6 +28,26 @@ def variants(stores) -> pd.DataFrame:
 def label(row) -> str:
     return (f"b = {row.damping:g}" + (f", alpha = {row.local_damping:g}" if row.local_damping else "")
             + (f", k_t = {row.k_t:.3g}" if row.k_t != 1 else ""))
+
+
+def paired(stores) -> None:
+    """The per-seed differences of each variant from the default (``results.csv`` rows)."""
+    rows = pd.concat([pd.read_csv(f"{s}/results.csv") for s in stores], ignore_index=True)
+    rows = rows[rows.profile == "coulomb"].drop_duplicates(subset=[*OPTIONS, "mu", "seed"])
+    rows = rows.assign(variant=[label(r) for r in rows.itertuples()])
+    default = rows[rows.variant == "b = 0.05"].set_index(["mu", "seed"])
+    print("| variant | mu | jammed / run | " + " | ".join(f"d {q}" for q in QUANTITIES)
+          + " | MD steps per jam (median) |")
+    print("|---" * (4 + len(QUANTITIES)) + "|")
+    for (variant, mu), g in rows[rows.variant != "b = 0.05"].groupby(["variant", "mu"]):
+        ok = g[g.status == "jammed"].set_index(["mu", "seed"])
+        both = ok.join(default[default.status == "jammed"].add_suffix("_ref"), how="inner")
+        cells = [variant, f"{mu:g}", f"{len(ok)} / {len(g)}"]
+        for q in QUANTITIES:
+            d = both[q] - both[f"{q}_ref"]
+            cells.append(f"{d.mean():+.4f} +- {d.std() / np.sqrt(len(d)):.4f}" if len(d) > 1 else "-")
+        cells.append(f"{ok.md_steps.median() / 1e6:.1f}M" if len(ok) else "-")
+        print("| " + " | ".join(cells) + " |")
 
 
 def main(stores) -> None:
@@ -54,3 +76,5 @@ def main(stores) -> None:
 
 if __name__ == "__main__":
     main(sys.argv[1:])
+    print()
+    paired(sys.argv[1:])
