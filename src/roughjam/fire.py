@@ -59,8 +59,8 @@ class FireParams:
         inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).
         parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``), on
             numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  On two free
-            cores it gains 1.3-1.5 per step from N ~ 4096 on, and on one thread it costs
-            1.1-1.5 times the serial engine (docs/performance.md).  Its results are the
+            cores it makes a step 1.0-1.7 times faster from N ~ 4096 on, and on one thread
+            it costs 1.1-1.6 times the serial engine (docs/performance.md).  Its results are the
             same on any number of threads, and differ from the serial engine's by rounding.
     """
 
