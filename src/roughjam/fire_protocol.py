@@ -6,9 +6,10 @@ same decisions on the same floats, so that the packing is the same bit for bit
 (tests/test_protocol.py compares the two paths): one step is
 
     phi -> phi + dphi, L = sqrt(pi sum_i R_i^2 / phi), x -> (L / L_old) x,
-    FIRE from rest (``fire.fire_loop``) with the floor v_low N, confirmed on a fresh
-    pair list for rough surfaces (``fire.Fire.minimise``); a converged minimum with
-    v_low < V/N < v_high is minimised once more from rest, without floor and confirmed,
+    FIRE from rest (``fire.fire_loop``) with the floor v_low N (0 if not
+    ``stop_below_window``), confirmed on a fresh pair list for rough surfaces
+    (``fire.Fire.minimise``); a converged minimum with v_low < V/N < v_high is
+    minimised once more from rest, without floor and confirmed,
 
 then the bisection: jammed if v_low < V/N < v_high, dphi -> -dphi/2 on V/N >= v_low
 while compressing or V/N <= v_low while decompressing.  Python is left only for what
