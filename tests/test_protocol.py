@@ -151,27 +151,23 @@ def test_compiled_steps_give_the_python_loops_packing_bit_for_bit(surface, param
 
 
 def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch):
-    """A pair list with no room to spare fills as the packing is compressed: the steps stop,
-    the list is enlarged and the step goes on where it stopped, to the same packing."""
-    from roughjam import system as system_module
+    """A pair list with no room to spare (trimmed to its pairs after every build) fills
+    whenever the compression adds a pair, also inside a minimisation: the steps stop, the
+    list is enlarged and the minimisation goes on where it stopped, to the same packing."""
+    from roughjam import neighbours
 
     surface, params = TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32)
     roomy = jam(surface, params, 1)
-    builds = []
-    init, build = system_module.System.__init__, system_module.PairList.build
+    overflows, build = [], neighbours.PairList.build
 
-    def tight(self, *args, **kw):
-        init(self, *args, **kw)
-        self.plist.pairs = self.plist.pairs[:self.plist.count].copy()    # full to the last pair
-
-    def counted(self, *args):
-        builds.append(len(self.pairs))
+    def tight(self, *args):
+        overflows.append(self.count > len(self.pairs))
         build(self, *args)
+        self.pairs = self.pairs[:self.count].copy()           # full to the last pair
 
-    monkeypatch.setattr(system_module.System, "__init__", tight)
-    monkeypatch.setattr(system_module.PairList, "build", counted)
+    monkeypatch.setattr(neighbours.PairList, "build", tight)
     assert same_packing(jam(surface, params, 1), roomy)
-    assert len(set(builds)) > 1                                # the list was enlarged
+    assert sum(overflows) > 10                                 # the list filled, often
 
 
 def test_compiled_steps_report_progress_by_batches():
