@@ -49,6 +49,7 @@ import numpy as np
 
 from . import checks
 from .analysis import Analysis, Measurements, contact_frames, find_rattlers
+from .kernels import pair
 from .model import Configuration
 from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, MinimiseResult,
                      Status)
@@ -229,7 +230,7 @@ def add_contact_forces(pos, vel, rad, L, pairs, table, npairs, xi, k_t, mu, dt, 
     V_n = 0.0
     V_t = 0.0
     for k in range(npairs):
-        i, j = pairs[k, 0], pairs[k, 1]
+        i, j = pair(pairs, k)
         dx = pos[j, 0] - pos[i, 0] - table[M_X, k] * L
         dy = pos[j, 1] - pos[i, 1] - table[M_Y, k] * L
         R = table[R_SUM, k]

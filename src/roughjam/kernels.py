@@ -91,6 +91,13 @@ def overlap(i, j, pos, u, rad, L, params, rough, reach2):
 
 
 @nb.njit(cache=True, inline="always")
+def pair(pairs, k):
+    """(i, j) of pair k, unsigned, so that indexing by them skips numba's wrap-around
+    of negative indices (a branch per access in the pair loops)."""
+    return np.uint32(pairs[k, 0]), np.uint32(pairs[k, 1])
+
+
+@nb.njit(cache=True, inline="always")
 def separation(i, j, k, pos, table, L):
     """Minimum-image d = x_j - x_i - m_k L and r^2, m_k the image of pair k at build."""
     dx = pos[j, 0] - pos[i, 0] - table[M_X, k] * L
@@ -161,7 +168,7 @@ def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
     V = 0.0
     if skip_apart:
         for k in range(npairs):
-            i, j = pairs[k, 0], pairs[k, 1]
+            i, j = pair(pairs, k)
             dx, dy, r2 = separation(i, j, k, pos, table, L)
             R = table[R_SUM, k]
             if r2 >= R * R:
@@ -170,7 +177,7 @@ def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
             V += _smooth_pair(i, j, dx, dy, r, r - R, force)
         return V
     for k in range(npairs):
-        i, j = pairs[k, 0], pairs[k, 1]
+        i, j = pair(pairs, k)
         dx, dy, r2 = separation(i, j, k, pos, table, L)
         r = math.sqrt(r2)
         V += _smooth_pair(i, j, dx, dy, r, min(r - table[R_SUM, k], 0.0), force)
@@ -203,7 +210,7 @@ def rough_pair(dx, dy, R, a, theta, params):
 def _gather_rough(pos, arc, L, pairs, table, lo, hi):
     """Rows D_X, D_Y and ARC of pairs lo to hi - 1: d_x, d_y and R_i u_i + R_j u_j."""
     for k in range(lo, hi):
-        i, j = pairs[k, 0], pairs[k, 1]
+        i, j = pair(pairs, k)
         dx, dy, _ = separation(i, j, k, pos, table, L)
         table[D_X, k] = dx
         table[D_Y, k] = dy
@@ -263,7 +270,7 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
         force[i, 2] = 0.0
     total = 0.0
     for k in range(npairs):
-        i, j = pairs[k, 0], pairs[k, 1]
+        i, j = pair(pairs, k)
         fx, fy, g, v = _pair_terms(table, k, params)
         total += v
         force[j, 0] += fx
@@ -304,7 +311,8 @@ def _smooth_block(pos, L, pairs, table, lo, hi):
     of h^2 / 2, in order."""
     total = 0.0
     for k in range(lo, hi):
-        dx, dy, r2 = separation(pairs[k, 0], pairs[k, 1], k, pos, table, L)
+        i, j = pair(pairs, k)
+        dx, dy, r2 = separation(i, j, k, pos, table, L)
         r = math.sqrt(r2)
         h = min(r - table[R_SUM, k], 0.0)
         a = -h / r
