@@ -86,6 +86,19 @@ def jam_table(cases, threads, seed) -> str:
     return "\n".join(lines)
 
 
+def report(sizes, threads=2, trials=5, jam_n=4096, rough_n=1024, seed=0) -> str:
+    """The iteration table and the jam table, compiled outside the timings (markdown)."""
+    for kw, k in engines(threads).values():
+        one_jam(rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), 64, 0, kw, k)
+    return (f"numba {numba.__version__}, threading layer {numba.threading_layer()}, "
+            f"NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}\n\n"
+            f"FIRE iteration at phi = 0.84 (best of {trials})\n\n"
+            + iteration_table(sizes, threads, trials) + f"\n\nWhole jams, seed {seed}\n\n"
+            + jam_table({"frictionless": (JAMS["frictionless"], jam_n),
+                         "rough n=1e4 mu=1 eps=0.01": (JAMS["rough n=1e4 mu=1 eps=0.01"], rough_n)},
+                        threads, seed))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", default="512,1024,2048,4096,16384")
@@ -100,16 +113,8 @@ def main():
         a.sizes, a.trials, a.jam_n, a.rough_n = "512,2048", 3, 512, 256
     if not 2 <= a.threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"--threads must be in [2, NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}]")
-    for kw, k in engines(a.threads).values():          # compile outside the timings
-        one_jam(rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), 64, 0, kw, k)
-    print(f"numba {numba.__version__}, threading layer {numba.threading_layer()}, "
-          f"NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}\n")
-    print("FIRE iteration at phi = 0.84 (best of %d)\n" % a.trials)
-    print(iteration_table([int(s) for s in a.sizes.split(",")], a.threads, a.trials))
-    print(f"\nWhole jams, seed {a.seed}\n")
-    print(jam_table({"frictionless": (JAMS["frictionless"], a.jam_n),
-                     "rough n=1e4 mu=1 eps=0.01": (JAMS["rough n=1e4 mu=1 eps=0.01"], a.rough_n)},
-                    a.threads, a.seed))
+    print(report([int(s) for s in a.sizes.split(",")], a.threads, a.trials, a.jam_n, a.rough_n,
+                 a.seed))
 
 
 if __name__ == "__main__":

@@ -1,9 +1,11 @@
-"""Regenerate docs/performance.md: engine cost against N, jam times, the jax-md comparison.
+"""Regenerate docs/performance.md: engine cost against N, jam times, the parallel engine, the
+jax-md comparison.
 
 The page keeps what stands before its marker line (MARKER); the report replaces the rest.
 
 Usage: python benchmarks/report.py [--seeds 5] [--out docs/performance.md]
-The jax-md section runs only where jax-md is installed (pip install -e '.[compare]').
+The jax-md section runs only where jax-md is installed (pip install -e '.[compare]'), the
+parallel engine's only where numba may use two threads; it takes about 25 minutes on 2 cores.
 """
 import argparse
 import datetime
@@ -18,6 +20,7 @@ import numba
 
 import roughjam
 import bench_engine
+import bench_parallel
 import bench_jam
 import check_physics
 
@@ -34,18 +37,26 @@ def jaxmd_section(seeds: int) -> str:
     return "```\n" + (r.stdout + r.stderr[-2000:] if r.returncode else r.stdout).strip() + "\n```"
 
 
+def parallel_section(sizes) -> str:
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        return "numba may use one thread here (NUMBA_NUM_THREADS); section skipped."
+    return bench_parallel.report(sizes, trials=3)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=HERE.parent / "docs" / "performance.md")
     ap.add_argument("--sizes", default="128,1024,4096,16384")
     ap.add_argument("--physics-seeds", type=int, default=10)
+    ap.add_argument("--parallel-sizes", default="1024,4096,16384")
     a = ap.parse_args()
     sizes = [int(s) for s in a.sizes.split(",")]
     engine = bench_engine.measure(sizes)
     jams = bench_jam.measure(["smooth", "eps0.25", "eps0.1", "eps0.01", "smooth+lbfgs",
                               "eps0.25+lbfgs", "eps0.1+lbfgs", "eps0.01+lbfgs"], a.seeds)
     profiles = "\n\n".join(bench_jam.profile(c) for c in ("smooth", "eps0.01", "eps0.01+lbfgs"))
+    parallel = parallel_section([int(s) for s in a.parallel_sizes.split(",")])
     physics = check_physics.table(check_physics.measure(["smooth", "eps0.01"], a.physics_seeds))
     text = f"""## Latest report
 
@@ -73,6 +84,13 @@ the steps run compiled (docs/protocol.md); the profile below splits the iteratio
 ### Cost per force evaluation and per FIRE iteration against N (phi = 0.84)
 
 {bench_engine.table(engine)}
+
+### The parallel engine on 2 threads (`python benchmarks/bench_parallel.py`)
+
+"serial" is the serial engine, "parallel xT" the parallel one on T threads; the jams are a
+frictionless one at N = 4096 and a rough one (n = 10^4, mu = 1, eps = 0.01) at N = 1024.
+
+{parallel}
 
 ### Against jax-md (frictionless, N = 128, same protocol and starts)
 

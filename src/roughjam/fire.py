@@ -60,7 +60,7 @@ class FireParams:
         parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``), on
             numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  On two free
             cores it makes a step 1.0-1.7 times faster from N ~ 4096 on, and on one thread
-            it costs 1.1-1.6 times the serial engine (docs/performance.md).  Its results are the
+            it costs 1.1-1.7 times the serial engine (docs/performance.md).  Its results are the
             same on any number of threads, and differ from the serial engine's by rounding.
     """
 
