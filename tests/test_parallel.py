@@ -32,9 +32,13 @@ def serial_and_parallel(surface, skin, move):
                               forces[0])
     index = p.index()
     index_pairs(p.pairs, p.count, *index)
-    sums = np.zeros(kernels.n_blocks(len(p.pairs), kernels.PAIR_BLOCK))
-    V_par = kernels.energy_forces_parallel(s.pos, arc, s.L, p.pairs, p.table, p.count,
-                                           surface.params, forces[1], index, sums)
+    V_par = 0.0                          # the engine's tasks, in block order
+    for b in range(kernels.n_blocks(p.count, kernels.PAIR_BLOCK)):
+        V_par += kernels.pair_block(s.pos, arc, s.L, p.pairs, p.table, p.count,
+                                    surface.params, b)
+    for b in range(kernels.n_blocks(s.N, kernels.PARTICLE_BLOCK)):
+        kernels.gather_forces(p.table, *index, forces[1], arc, *kernels.block(b, s.N,
+                                                                               kernels.PARTICLE_BLOCK))
     assert p.count > 2 * kernels.PAIR_BLOCK and s.N > 2 * kernels.PARTICLE_BLOCK
     return (V, forces[0]), (V_par, forces[1]), p.table[SERIES_OK, :p.count]
 

@@ -19,9 +19,10 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from . import checks, kernels
+from . import checks, kernels, team
 from .kernels import PARTICLE_BLOCK, block, n_blocks
-from .neighbours import build_pairs, displacement_limit, index_pairs, max_displacement2
+from .neighbours import (PairIndex, build_pairs, displacement_limit, index_pairs,
+                         max_displacement2)
 from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, MinimiseResult,
                      Status)
 from .surfaces import Surface
@@ -32,10 +33,12 @@ FireState.__doc__ = "Where a FIRE loop is (all float64; npairs is the pair count
 FireConstants = namedtuple("FireConstants", "tol max_iter dt_max dt_min n_delay f_inc f_dec "
                                             "alpha_start f_alpha inv_inertia floor")
 FireConstants.__doc__ = "FIRE's constants for one surface (float64); inv_inertia = 1 / inertia."
-Blocks = namedtuple("Blocks", "index pair_sums particle_sums moved")
+Blocks = namedtuple("Blocks", "index pair_sums particle_sums moved sync shared out threads")
 Blocks.__doc__ = """The buffers of FIRE's parallel engine: the pair list's ``neighbours.PairIndex``,
-the energies of the pair blocks (``kernels.pair_forces``), the sums of ``_residual_power``
-of the particle blocks (one row each) and their largest moves."""
+the energies of the pair blocks (``kernels.pair_block``), the sums of ``_residual_power``
+of the particle blocks (one row each) and their largest moves; the team's ``team.SYNC``
+counters (int64), the numbers member 0 tells the others (4), the result (9), and the
+number of members, ``numba.get_num_threads()`` when the buffers were made."""
 
 
 @dataclass(frozen=True)
@@ -152,24 +155,9 @@ def _sums(force, vel, inv_inertia, u, lo, hi):
     return res, ff, P, vv, av, aa, vs2
 
 
-@nb.njit(cache=True, parallel=True)
-def _gathered_power(table, arc, force, vel, inv_inertia, u, par):
-    """``_residual_power`` of the parallel engine, after ``kernels.pair_forces``.
-
-    A block of ``PARTICLE_BLOCK`` particles per task gathers its forces
-    (``kernels.gather_forces``) and takes its sums into its row of
-    ``par.particle_sums``; the rows are then added in block order, so that the
-    result has the same bits on any number of threads.
-    """
-    N, sums = force.shape[0], par.particle_sums
-    start, entry, sign = par.index      # a parallel loop takes arrays, not tuples of them
-    n = n_blocks(N, PARTICLE_BLOCK)
-    for b in nb.prange(n):
-        lo, hi = block(b, N, PARTICLE_BLOCK)
-        kernels.gather_forces(table, start, entry, sign, force, arc, lo, hi)
-        s = _sums(force, vel, inv_inertia, u, lo, hi)
-        for c in range(len(s)):
-            sums[b, c] = s[c]
+@nb.njit(cache=True, inline="always")
+def _block_sums(sums, n):
+    """The rows 0 to n - 1 of ``sums`` (blocks' ``_sums``) combined in block order."""
     res, ff, P, vv, av, aa, vs2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for b in range(n):
         res = max(res, sums[b, 0])
@@ -179,18 +167,45 @@ def _gathered_power(table, arc, force, vel, inv_inertia, u, par):
         av += sums[b, 4]
         aa += sums[b, 5]
         vs2 += sums[b, 6]
-    return _with_kinetic((res, ff, P, vv, av, aa, vs2), inv_inertia)
+    return res, ff, P, vv, av, aa, vs2
 
 
 @nb.njit(cache=True, inline="always")
-def _evaluate(pos, u, arc, L, params, pairs, table, npairs, vel, force, inv_inertia, par):
-    """V, then ``_residual_power``'s result, at the current state: by the serial
-    kernels, or with ``par`` (``Blocks``) by the parallel engine."""
+def _share(n, t, T):
+    """(lo, hi): member t of a team of T takes blocks lo to hi - 1 of n (in order)."""
+    return n * t // T, n * (t + 1) // T
+
+
+@nb.njit(cache=True, inline="always")
+def _evaluate(t, T, pos, u, arc, L, params, pairs, table, npairs, vel, force, inv_inertia, par):
+    """V, then ``_residual_power``'s result, at the current state: by the serial kernels,
+    or with ``par`` (``Blocks``) by member t of the parallel engine's team of T: its share
+    of the pair blocks (``kernels.pair_block``), a barrier, its share of the particle
+    blocks (``kernels.gather_forces``, then ``_sums``), a barrier, and every block's
+    result added in block order, the same in every member."""
     if par is None:
         V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
         return V, _residual_power(force, vel, inv_inertia, u)
-    V = kernels.pair_forces(pos, arc, L, pairs, table, npairs, params, par.pair_sums)
-    return V, _gathered_power(table, arc, force, vel, inv_inertia, u, par)
+    n_pair_blocks = n_blocks(npairs, kernels.PAIR_BLOCK)
+    lo, hi = _share(n_pair_blocks, t, T)
+    for b in range(lo, hi):
+        par.pair_sums[b] = kernels.pair_block(pos, arc, L, pairs, table, npairs, params, b)
+    team.barrier(par.sync, T)
+    N = force.shape[0]
+    n = n_blocks(N, PARTICLE_BLOCK)
+    start, entry, sign = par.index
+    lo, hi = _share(n, t, T)
+    for b in range(lo, hi):
+        p_lo, p_hi = block(b, N, PARTICLE_BLOCK)
+        kernels.gather_forces(table, start, entry, sign, force, arc, p_lo, p_hi)
+        s = _sums(force, vel, inv_inertia, u, p_lo, p_hi)
+        for k in range(len(s)):
+            par.particle_sums[b, k] = s[k]
+    team.barrier(par.sync, T)
+    V = 0.0
+    for b in range(n_pair_blocks):
+        V += par.pair_sums[b]
+    return V, _with_kinetic(_block_sums(par.particle_sums, n), inv_inertia)
 
 
 @nb.njit(cache=True, inline="always")
@@ -199,6 +214,80 @@ def _index(pairs, npairs, par):
     if par is not None:
         start, entry, sign = par.index
         index_pairs(pairs, npairs, start, entry, sign)
+
+
+@nb.njit(cache=True, inline="always")
+def _build(t, T, pos, rad, L, nbr, par):
+    """Build the pair list (and the parallel engine's index, if the list holds every
+    pair) and return its count: serially, or by member 0 of the team while the others
+    wait at a barrier."""
+    if par is None:
+        return build_pairs(pos, rad, L, nbr.reach, nbr.skin, nbr.pairs, nbr.table, nbr.ref,
+                           nbr.rank, nbr.angles)
+    if t == 0:
+        count = build_pairs(pos, rad, L, nbr.reach, nbr.skin, nbr.pairs, nbr.table, nbr.ref,
+                            nbr.rank, nbr.angles)
+        if count <= nbr.pairs.shape[0]:
+            _index(nbr.pairs, count, par)
+        par.shared[0] = count
+    team.barrier(par.sync, T)
+    return int(par.shared[0])
+
+
+@nb.njit(cache=True, inline="always")
+def _start(pos, u, arc, rad, L, nbr, npairs, scale, par):
+    """Set ``arc`` = R_i u_i, and build the pair list if a particle has moved beyond
+    ``displacement_limit`` since its build: returns (status, npairs, scale, limit)."""
+    if u is not None:
+        for i in range(pos.shape[0]):
+            arc[i] = rad[i] * u[i]
+    status = CONVERGED
+    limit = displacement_limit(rad, nbr.reach, nbr.skin, scale)
+    if limit <= 0.0 or max_displacement2(pos, nbr.ref, scale) > limit * limit:
+        npairs = build_pairs(pos, rad, L, nbr.reach, nbr.skin, nbr.pairs, nbr.table, nbr.ref,
+                             nbr.rank, nbr.angles)
+        scale, limit = 1.0, 0.5 * nbr.skin
+        if npairs > nbr.pairs.shape[0]:
+            status = LIST_FULL
+    if status == CONVERGED:
+        _index(nbr.pairs, npairs, par)
+    return status, npairs, scale, limit
+
+
+@nb.njit(cache=True, inline="always")
+def _started(t, T, pos, u, arc, rad, L, nbr, npairs, scale, par):
+    """``_start``: serially, or by member 0 of the team, which tells the others."""
+    if par is None:
+        return _start(pos, u, arc, rad, L, nbr, npairs, scale, par)
+    shared = par.shared
+    if t == 0:
+        shared[0], shared[1], shared[2], shared[3] = _start(pos, u, arc, rad, L, nbr, npairs,
+                                                            scale, par)
+    team.barrier(par.sync, T)
+    return int(shared[0]), int(shared[1]), shared[2], shared[3]
+
+
+@nb.njit(cache=True, inline="always")
+def _particles(N, t, T, par):
+    """The particles lo to hi - 1 that member t of the team of T moves (all, serially)."""
+    if par is None:
+        return 0, N
+    lo, hi = _share(n_blocks(N, PARTICLE_BLOCK), t, T)
+    return lo * PARTICLE_BLOCK, min(hi * PARTICLE_BLOCK, N)
+
+
+@nb.njit(cache=True, inline="always")
+def _step_back(pos, u, arc, rad, inv_rad, vel, dt, lo, hi):
+    """x -= dt v / 2, v = 0 for particles lo to hi - 1: FIRE's half step back uphill."""
+    for i in range(lo, hi):
+        pos[i, 0] -= 0.5 * dt * vel[i, 0]
+        pos[i, 1] -= 0.5 * dt * vel[i, 1]
+        vel[i, 0] = 0.0
+        vel[i, 1] = 0.0
+        if u is not None:
+            u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
+            arc[i] = rad[i] * u[i]
+            vel[i, 2] = 0.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -224,18 +313,23 @@ def _move(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, lo, hi):
     return moved2
 
 
-@nb.njit(cache=True, parallel=True)
-def _move_blocks(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, moved):
-    """``_move`` of every particle, a block of ``PARTICLE_BLOCK`` particles per task;
-    ``moved`` takes each block's largest move."""
+@nb.njit(cache=True, inline="always")
+def _moves(t, T, pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, par):
+    """``_move`` of every particle; returns the largest move: serially, or by member t
+    of the team of T, by blocks of ``PARTICLE_BLOCK`` into ``par.moved``, and after a
+    barrier the largest of all blocks."""
     N = pos.shape[0]
+    if par is None:
+        return _move(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, 0, N)
     n = n_blocks(N, PARTICLE_BLOCK)
-    for b in nb.prange(n):
-        lo, hi = block(b, N, PARTICLE_BLOCK)
-        moved[b] = _move(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, lo, hi)
+    lo, hi = _share(n, t, T)
+    for b in range(lo, hi):
+        p_lo, p_hi = block(b, N, PARTICLE_BLOCK)
+        par.moved[b] = _move(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, p_lo, p_hi)
+    team.barrier(par.sync, T)
     moved2 = 0.0
     for b in range(n):
-        moved2 = max(moved2, moved[b])
+        moved2 = max(moved2, par.moved[b])
     return moved2
 
 
@@ -262,27 +356,65 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, p
     numba's threads, a block per task, with every sum taken in block order.  Returns
     (status code, FireState).
     """
+    if par is None:
+        return _fire(0, 1, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par)
+    return _team_fire(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par)
+
+
+@nb.njit(cache=True, parallel=True)
+def _team_fire(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par):
+    """``_fire`` by a team of ``par.threads`` members, a parallel loop of one
+    iteration per thread that lasts the whole minimisation (``team``); by one member on
+    this thread if the gate calls the team off.  Every member takes the same decisions
+    from the same block sums; member 0 keeps the result in ``par.out``."""
+    T = par.threads
+    par.sync[:] = 0
+    start, entry, sign = par.index      # a parallel loop takes tuples of arrays, not of tuples
+    pair_sums, particle_sums, moved = par.pair_sums, par.particle_sums, par.moved
+    sync, shared, out = par.sync, par.shared, par.out
+    for t in nb.prange(T):
+        if team.gate(sync, T):
+            member = Blocks(PairIndex(start, entry, sign), pair_sums, particle_sums, moved,
+                            sync, shared, out, T)
+            result = _fire(t, T, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state,
+                           c, member)
+            if t == 0:
+                _keep(out, result)
+    if par.sync[team.VERDICT] != team.GO:
+        par.sync[:] = 0
+        _keep(par.out, _fire(0, 1, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force,
+                             state, c, par))
+    out = par.out
+    return int(out[0]), FireState(out[1], out[2], out[3], out[4], out[5], out[6], out[7],
+                                  out[8])
+
+
+@nb.njit(cache=True, inline="always")
+def _keep(out, result):
+    """Write ``_fire``'s (status, FireState) into ``out`` (9 numbers)."""
+    status, fs = result
+    out[0] = status
+    for k in range(8):
+        out[k + 1] = fs[k]
+
+
+@nb.njit(cache=True)
+def _fire(t, T, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par):
+    """``fire_loop`` as member t of a team of T (``par`` not None), or serially (t = 0,
+    T = 1, ``par`` None).  The members share the passes over pairs and particles by blocks
+    and meet at barriers between them; the decisions (convergence, dt, alpha, mixing,
+    rebuilds) depend only on block sums that every member adds in the same order."""
     tol, max_iter, dt_max, dt_min = c.tol, c.max_iter, c.dt_max, c.dt_min
     n_delay, f_inc, f_dec, a0, f_alpha = c.n_delay, c.f_inc, c.f_dec, c.alpha_start, c.f_alpha
     inv_inertia, floor = c.inv_inertia, c.floor
-    pairs, table, ref, rank = nbr.pairs, nbr.table, nbr.ref, nbr.rank
-    reach, skin, angles = nbr.reach, nbr.skin, nbr.angles
+    pairs, table, ref, skin = nbr.pairs, nbr.table, nbr.ref, nbr.skin
     dt, alpha, n_pos, it = state.dt, state.alpha, state.n_pos, state.iterations
-    npairs, scale = int(state.npairs), state.scale
     N = pos.shape[0]
-    if u is not None:
-        for i in range(N):
-            arc[i] = rad[i] * u[i]
-    status = CONVERGED
-    limit = displacement_limit(rad, reach, skin, scale)
-    if limit <= 0.0 or max_displacement2(pos, ref, scale) > limit * limit:
-        npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
-        scale, limit = 1.0, 0.5 * skin
-        if npairs > pairs.shape[0]:
-            status = LIST_FULL
+    lo, hi = _particles(N, t, T, par)
+    status, npairs, scale, limit = _started(t, T, pos, u, arc, rad, L, nbr, int(state.npairs),
+                                            state.scale, par)
     if status == CONVERGED:
-        _index(pairs, npairs, par)
-        V, sums = _evaluate(pos, u, arc, L, params, pairs, table, npairs, vel, force,
+        V, sums = _evaluate(t, T, pos, u, arc, L, params, pairs, table, npairs, vel, force,
                             inv_inertia, par)
     else:
         V, sums = math.inf, _residual_power(force, vel, inv_inertia, u)
@@ -309,15 +441,7 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, p
             n_pos = 0
             dt = max(dt * f_dec, dt_min)
             alpha = a0
-            for i in range(N):
-                pos[i, 0] -= 0.5 * dt * vel[i, 0]
-                pos[i, 1] -= 0.5 * dt * vel[i, 1]
-                vel[i, 0] = 0.0
-                vel[i, 1] = 0.0
-                if u is not None:
-                    u[i] -= 0.5 * dt * vel[i, 2] * inv_rad[i]
-                    arc[i] = rad[i] * u[i]
-                    vel[i, 2] = 0.0
+            _step_back(pos, u, arc, rad, inv_rad, vel, dt, lo, hi)
             vv, av = 0.0, 0.0
         kicked2 = vv + 2.0 * dt * av + dt * dt * aa          # |v + dt a|^2
         mix = alpha * math.sqrt(max(kicked2, 0.0) / ff) if ff > 0.0 else 0.0
@@ -325,20 +449,15 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, p
         cx = keep * dt + mix
         cu = keep * dt * inv_inertia + mix
         coef = (keep, cx, cu, dt)
-        if par is None:
-            moved2 = _move(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, 0, N)
-        else:
-            moved2 = _move_blocks(pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef,
-                                  par.moved)
+        moved2 = _moves(t, T, pos, u, arc, rad, inv_rad, vel, force, ref, scale, coef, par)
         it += 1
         if moved2 > limit2:
-            npairs = build_pairs(pos, rad, L, reach, skin, pairs, table, ref, rank, angles)
+            npairs = _build(t, T, pos, rad, L, nbr, par)
             scale, limit2 = 1.0, 0.25 * skin * skin
             if npairs > pairs.shape[0]:
                 status = LIST_FULL
                 break
-            _index(pairs, npairs, par)
-        V, sums = _evaluate(pos, u, arc, L, params, pairs, table, npairs, vel, force,
+        V, sums = _evaluate(t, T, pos, u, arc, L, params, pairs, table, npairs, vel, force,
                             inv_inertia, par)
         res, ff, P, vv, av, aa, K = sums
     return status, FireState(dt, alpha, n_pos, it, float(npairs), V, res, scale)
@@ -366,7 +485,9 @@ class Fire:
         blocks = n_blocks(system.N, PARTICLE_BLOCK)
         return Blocks(system.plist.index(),
                       np.zeros(n_blocks(len(system.plist.pairs), kernels.PAIR_BLOCK)),
-                      np.zeros((blocks, 7)), np.zeros(blocks))
+                      np.zeros((blocks, 7)), np.zeros(blocks),
+                      np.zeros(team.SYNC, np.int64), np.zeros(4), np.zeros(9),
+                      nb.get_num_threads())
 
     def constants(self, surface: Surface, system: System, floor: float) -> FireConstants:
         p = self.params

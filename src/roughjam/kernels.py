@@ -337,33 +337,25 @@ def _rough_block(pos, arc, L, pairs, table, lo, hi, params):
     return total
 
 
-@nb.njit(cache=True, parallel=True)
-def pair_forces(pos, arc, L, pairs, table, npairs, params, sums):
-    """Every pair's force rows of the table (F_X, F_Y and, unless ``arc`` is None, G)
-    and V, in parallel: the first half of ``energy_forces_parallel``.
-
-    Each block of ``PAIR_BLOCK`` pairs is one task, whose energy goes to ``sums[b]``
-    (room for ``n_blocks(len(pairs), PAIR_BLOCK)``); V is their sum in block order, so
-    it has the same bits on any number of threads, and differs from the serial
-    kernels' sum in pair order by rounding.
-    """
-    n = n_blocks(npairs, PAIR_BLOCK)
-    for b in nb.prange(n):
-        lo, hi = block(b, npairs, PAIR_BLOCK)
-        if arc is None:
-            sums[b] = _smooth_block(pos, L, pairs, table, lo, hi)
-        else:
-            sums[b] = _rough_block(pos, arc, L, pairs, table, lo, hi, params)
-    total = 0.0
-    for b in range(n):
-        total += sums[b]
-    return total
+@nb.njit(cache=True, error_model="numpy")
+def pair_block(pos, arc, L, pairs, table, npairs, params, b):
+    """The force rows (F_X, F_Y and, unless ``arc`` is None, G) and V of the pairs of
+    block b (``PAIR_BLOCK`` pairs): the parallel engine's task over the pairs.  Returns
+    the block's energy, summed in pair order; the engine adds the blocks in block order,
+    so that V has the same bits on any number of threads (and differs from the serial
+    kernels' sum in pair order by rounding).  Two particles at one centre give a
+    non-finite force here, never an exception, which would leave the engine's other
+    threads waiting at a barrier (``team``)."""
+    lo, hi = block(b, npairs, PAIR_BLOCK)
+    if arc is None:
+        return _smooth_block(pos, L, pairs, table, lo, hi)
+    return _rough_block(pos, arc, L, pairs, table, lo, hi, params)
 
 
 @nb.njit(cache=True)
 def gather_forces(table, start, entry, sign, force, arc, lo, hi):
     """``force`` of particles lo to hi - 1 from the force rows of their pairs
-    (``pair_forces``): the second half of ``energy_forces_parallel``.
+    (``pair_block``): the parallel engine's task over the particles.
 
     ``start``, ``entry`` and ``sign`` (a ``neighbours.PairIndex``) list each particle's
     pairs in increasing order, and each sum starts from 0 and adds them in that order,
@@ -381,25 +373,6 @@ def gather_forces(table, start, entry, sign, force, arc, lo, hi):
         force[p, 0] = fx
         force[p, 1] = fy
         force[p, 2] = g
-
-
-@nb.njit(cache=True, parallel=True)
-def energy_forces_parallel(pos, arc, L, pairs, table, npairs, params, force, index, sums):
-    """``energy_forces`` on all of numba's threads (``numba.get_num_threads()``).
-
-    A pass over the pairs (``pair_forces``) and one over the particles
-    (``gather_forces``, by blocks of ``PARTICLE_BLOCK``), with no atomics: ``force``
-    has the serial kernels' bits, V their value up to rounding, and both are the
-    same on any number of threads.  ``index`` is the ``neighbours.PairIndex`` of
-    ``pairs[:npairs]``; ``sums`` as in ``pair_forces``.
-    """
-    V = pair_forces(pos, arc, L, pairs, table, npairs, params, sums)
-    N = force.shape[0]
-    start, entry, sign = index          # a parallel loop takes arrays, not tuples of them
-    for b in nb.prange(n_blocks(N, PARTICLE_BLOCK)):
-        lo, hi = block(b, N, PARTICLE_BLOCK)
-        gather_forces(table, start, entry, sign, force, arc, lo, hi)
-    return V
 
 
 @nb.njit(cache=True)
