@@ -62,9 +62,10 @@ class FireParams:
         inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).
         parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``), on
             numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  On two free
-            cores it makes a step 1.0-1.7 times faster from N ~ 4096 on, and on one thread
-            it costs 1.1-1.7 times the serial engine (docs/performance.md).  Its results are the
-            same on any number of threads, and differ from the serial engine's by rounding.
+            cores it makes a frictionless N = 4096 jam 1.6 times faster than on one thread,
+            and on one thread it costs 1.1-1.4 times the serial engine
+            (docs/performance.md).  Its results are the same on any number of threads, and
+            differ from the serial engine's by rounding.
     """
 
     tol: float = 1e-25
@@ -352,9 +353,11 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, p
     ``u`` here and after every move, for the kernel.  ``u`` and ``arc`` None
     (frictionless disks) compile a loop over the translations alone (numba prunes the
     ``is None`` branches), with the angles fixed.  ``par`` None runs the serial engine;
-    ``Blocks`` the parallel one, whose passes over the pairs and the particles run on
-    numba's threads, a block per task, with every sum taken in block order.  Returns
-    (status code, FireState).
+    ``Blocks`` the parallel one: a team of ``par.threads`` members, one per thread, in one
+    parallel loop for the whole call (``_team_fire``), which share the passes over the
+    pairs and the particles by fixed blocks, meet at barriers between them and take every
+    sum in block order, so that the result has the same bits on any number of threads.
+    Returns (status code, FireState).
     """
     if par is None:
         return _fire(0, 1, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par)
