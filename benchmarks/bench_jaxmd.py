@@ -12,7 +12,9 @@ compressing or V/N < 1e-16 while decompressing; stop when 1e-16 < V/N < 2e-16.  
 ``jam(smooth_disks(), JamParams(N, stop_below_window=False), seed)``, every minimisation to the
 tolerance as the paper words it and as the jax-md side does; the ratio compares these two.  A
 second roughjam column runs its default protocol (``JamParams(N)``: an unjammed minimisation
-stops once V/N < 1e-16), for information: that is not the same algorithm as the jax-md side.  The jax-md side repeats the protocol loop of
+stops once V/N < 1e-16), for information: that is not the same algorithm as the jax-md side.
+A third runs that protocol with ``minimiser="lbfgs"`` (L-BFGS, handing over to FIRE where it
+stalls), roughjam's fastest frictionless jam; jax-md has no L-BFGS.  The jax-md side repeats the protocol loop of
 ``roughjam.protocol.jam`` in Python, float for float (same phi and box sequence), and each
 minimisation is one jitted call: ``minimize.fire_descent`` with its default constants, float64
 (jax_enable_x64), stepped inside ``lax.while_loop`` that tests the criterion on every
@@ -359,6 +361,7 @@ def main():
     # warm-ups: compilation is excluded from every timing below
     t = time.perf_counter()
     jam(rj.smooth_disks(), JamParams(N=16), 0)
+    jam(rj.smooth_disks(), JamParams(N=16, minimiser="lbfgs"), 0)
     t_rj = time.perf_counter() - t
     t = time.perf_counter()
     jm = JaxMDJammer(params)
@@ -379,31 +382,39 @@ def main():
     print()
     hdr = (f"{'seed':>4} {'rj s':>8} {'jaxmd s':>9} {'ratio':>7} {'rj FIRE its':>12} "
            f"{'jaxmd FIRE its':>14} {'rj phi_J':>10} {'jaxmd phi_J':>11} {'rj us/it':>8} {'jm us/it':>8}"
-           f" {'rj default s':>12} {'its':>8} {'phi_J':>9} {'jit s':>7} {'jit its':>8} {'jit phi_J':>9}")
+           f" {'rj default s':>12} {'its':>8} {'phi_J':>9} {'jit s':>7} {'jit its':>8} {'jit phi_J':>9}"
+           f" {'lbfgs s':>7} {'evals':>8} {'phi_J':>9}")
     print(hdr, flush=True)
     rows = []
     literal = JamParams(N=a.N, stop_below_window=False)
+    lbfgs = JamParams(N=a.N, minimiser="lbfgs")
     for seed in range(a.seeds):
         runs = [(jam(rj.smooth_disks(), literal, seed), jam(rj.smooth_disks(), params, seed),
-                 jm.jam(seed), jm.jam_jit(seed)) for _ in range(a.repeats)]
-        p, d, q, w = runs[-1]
+                 jm.jam(seed), jm.jam_jit(seed), jam(rj.smooth_disks(), lbfgs, seed))
+                for _ in range(a.repeats)]
+        p, d, q, w, b = runs[-1]
         r_phi = p.analysis.measurements.phi_J if p.jammed else float("nan")
         d_phi = d.analysis.measurements.phi_J if d.jammed else float("nan")
+        b_phi = b.analysis.measurements.phi_J if b.jammed else float("nan")
         row = dict(seed=seed, rj_t=min(r[0].wall_time for r in runs),
                    jm_t=min(r[2]["wall_time"] for r in runs), rj_it=(p.fire_steps + p.lbfgs_evaluations),
                    jm_it=q["fire_iterations"], rj_phi=r_phi, jm_phi=q["phi_J"],
                    d_t=min(r[1].wall_time for r in runs), d_it=(d.fire_steps + d.lbfgs_evaluations), d_phi=d_phi,
-                   w_t=min(r[3]["wall_time"] for r in runs), w_it=w["fire_iterations"], w_phi=w["phi_J"])
+                   w_t=min(r[3]["wall_time"] for r in runs), w_it=w["fire_iterations"], w_phi=w["phi_J"],
+                   b_t=min(r[4].wall_time for r in runs), b_it=(b.fire_steps + b.lbfgs_evaluations),
+                   b_phi=b_phi)
         rows.append(row)
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
               f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
               f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {d.wall_time:>12.2f} "
               f"{(d.fire_steps + d.lbfgs_evaluations):>8} {d_phi:>9.6f} {row['w_t']:>7.2f} "
-              f"{row['w_it']:>8} {row['w_phi']:>9.6f}", flush=True)
+              f"{row['w_it']:>8} {row['w_phi']:>9.6f} {row['b_t']:>7.2f} {row['b_it']:>8} "
+              f"{b_phi:>9.6f}", flush=True)
         for name, status, reason in (("roughjam", p.status, p.reason), ("jax-md", q["status"], q["reason"]),
                                      ("jax-md jit", w["status"], w["reason"]),
-                                     ("roughjam default", d.status, d.reason)):
+                                     ("roughjam default", d.status, d.reason),
+                                     ("roughjam lbfgs", b.status, b.reason)):
             if status != "jammed":
                 print(f"     {name} seed {seed} failed: {reason}", flush=True)
 
@@ -423,11 +434,15 @@ def main():
           f"{statistics.median(b / r['rj_t'] for b, r in zip(best, rows)):.1f} (every minimisation to "
           f"the tolerance), {statistics.median(b / r['d_t'] for b, r in zip(best, rows)):.1f} "
           f"(roughjam's default protocol)")
+    print(f"roughjam's default protocol with minimiser = \"lbfgs\" (force evaluations, L-BFGS's and "
+          f"FIRE's): median {med('b_t'):.2f} s, {med('b_it'):.0f} evaluations; the faster jax-md "
+          f"driver per seed against it: median ratio "
+          f"{statistics.median(x / r['b_t'] for x, r in zip(best, rows)):.1f}")
     print(f"median time per FIRE iteration: roughjam "
           f"{statistics.median(1e6 * r['rj_t'] / r['rj_it'] for r in rows):.2f} us, jax-md "
           f"{statistics.median(1e6 * r['jm_t'] / r['jm_it'] for r in rows):.2f} us")
     for name, k in (("roughjam", "rj_phi"), ("jax-md", "jm_phi"), ("jax-md jit", "w_phi"),
-                    ("roughjam default", "d_phi")):
+                    ("roughjam default", "d_phi"), ("roughjam lbfgs", "b_phi")):
         m, se = mean_se([r[k] for r in rows])
         print(f"phi_J {name:<16}: {m:.6f} +- {se:.6f} (mean +- standard error, "
               f"{sum(math.isfinite(r[k]) for r in rows)} jammed of {len(rows)})")

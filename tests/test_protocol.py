@@ -126,8 +126,8 @@ def same_packing(a, b):
     return (np.array_equal(a.config.positions, b.config.positions)
             and np.array_equal(a.config.angles, b.config.angles)
             and a.config.box_length == b.config.box_length
-            and (a.status, a.reason, a.steps, a.flips, a.fire_steps)
-            == (b.status, b.reason, b.steps, b.flips, b.fire_steps))
+            and (a.status, a.reason, a.steps, a.flips, a.fire_steps, a.lbfgs_evaluations)
+            == (b.status, b.reason, b.steps, b.flips, b.fire_steps, b.lbfgs_evaluations))
 
 
 def python_loop(**kw):
@@ -142,6 +142,10 @@ def python_loop(**kw):
     (smooth_disks(), JamParams(N=32), FireParams(max_iter=300)),        # a minimisation fails
     (TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32), FireParams()),
     (TriangleSurface(n=10000, mu=1.0, eps=0.01), JamParams(N=24), FireParams(parallel_from=16)),
+    (smooth_disks(), JamParams(N=32, minimiser="lbfgs"), FireParams()),
+    (smooth_disks(), JamParams(N=32, minimiser="lbfgs", stop_below_window=False), FireParams()),
+    (smooth_disks(), JamParams(N=32, minimiser="lbfgs"), FireParams(max_iter=30)),  # FIRE fails
+    (TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32, minimiser="lbfgs"), FireParams()),
 ])
 def test_compiled_steps_give_the_python_loops_packing_bit_for_bit(surface, params, fire):
     compiled = jam(surface, params, 3, fire)
@@ -150,13 +154,17 @@ def test_compiled_steps_give_the_python_loops_packing_bit_for_bit(surface, param
     assert same_packing(jam(surface, short, 3, fire), jam(surface, short, 3, **python_loop(fire=fire)))
 
 
-def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch):
+@pytest.mark.parametrize("minimiser", ["fire", "lbfgs"])
+def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch, minimiser):
     """A pair list with no room to spare (trimmed to its pairs after every build) fills
     whenever the compression adds a pair, also inside a minimisation: the steps stop, the
-    list is enlarged and the minimisation goes on where it stopped, to the same packing."""
+    list is enlarged and the minimisation goes on where it stopped.  FIRE reaches the
+    packing of a roomy list bit for bit; L-BFGS starts its history afresh there
+    (``lbfgs_loop``), so its packing depends on where the list filled, and is jammed."""
     from roughjam import neighbours
 
-    surface, params = TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32)
+    surface = TriangleSurface(n=100, mu=0.5, eps=0.1)
+    params = JamParams(N=32, minimiser=minimiser)
     roomy = jam(surface, params, 1)
     overflows, build = [], neighbours.PairList.build
 
@@ -166,8 +174,12 @@ def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch):
         self.pairs = self.pairs[:self.count].copy()           # full to the last pair
 
     monkeypatch.setattr(neighbours.PairList, "build", tight)
-    assert same_packing(jam(surface, params, 1), roomy)
+    packing = jam(surface, params, 1)
     assert sum(overflows) > 10                                 # the list filled, often
+    if minimiser == "fire":
+        assert same_packing(packing, roomy)
+    else:
+        assert packing.status == roomy.status == "jammed" and packing.lbfgs_evaluations > 0
 
 
 def test_compiled_steps_report_progress_by_batches():

@@ -44,8 +44,9 @@ LbfgsState = namedtuple("LbfgsState", "evaluations npairs energy max_residual sc
 LbfgsState.__doc__ = "Where an L-BFGS loop is (float64; npairs is the pair count)."
 LbfgsConstants = namedtuple("LbfgsConstants", "tol max_iter floor gamma0 max_step c1")
 LbfgsConstants.__doc__ = "L-BFGS's constants (float64); max_step in units of length."
-LbfgsWork = namedtuple("LbfgsWork", "S Y rho alph d x_old f_old")
-LbfgsWork.__doc__ = "Work arrays: S, Y (m, N, 3); rho, alph (m,); d, x_old, f_old (N, 3)."
+LbfgsWork = namedtuple("LbfgsWork", "S Y rho alph d g x_old f_old")
+LbfgsWork.__doc__ = """Work arrays: S, Y (m, N, nc); rho, alph (m,); d, g, x_old, f_old (N, nc), with
+nc the coordinates of a particle: 3, or 2 for frictionless disks (angles fixed)."""
 
 
 @dataclass(frozen=True)
@@ -112,23 +113,21 @@ def residual(force, ncoord):
 
 
 @nb.njit(cache=True, inline="always")
-def _direction(force, d, S, Y, rho, alph, stored, newest, gamma):
-    """d = H F by the two-loop recursion (flat views of the N x 3 arrays)."""
+def _direction(g, d, S, Y, rho, alph, stored, newest, gamma):
+    """d = H g by the two-loop recursion, on flat arrays: g, d (N nc,), S, Y (m, N nc)."""
     m = S.shape[0]
-    n = d.size
-    df = d.reshape(n)
-    df[:] = force.reshape(n)
+    d[:] = g
     k = newest
     for _ in range(stored):             # newest to oldest: alpha_k = rho_k s_k . d, d -= alpha_k y_k
-        alph[k] = rho[k] * dot(S[k].reshape(n), df)
-        axpy(-alph[k], Y[k].reshape(n), df)
+        alph[k] = rho[k] * dot(S[k], d)
+        axpy(-alph[k], Y[k], d)
         k = (k - 1) % m
-    for q in range(n):
-        df[q] *= gamma
+    for q in range(d.size):
+        d[q] *= gamma
     k = (newest - stored + 1) % m
     for _ in range(stored):             # oldest to newest: d += (alpha_k - rho_k y_k . d) s_k
-        beta = rho[k] * dot(Y[k].reshape(n), df)
-        axpy(alph[k] - beta, S[k].reshape(n), df)
+        beta = rho[k] * dot(Y[k], d)
+        axpy(alph[k] - beta, S[k], d)
         k = (k + 1) % m
 
 
@@ -154,23 +153,25 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force, work, state, c)
     ``work`` (``LbfgsWork``) holds the work arrays; ``state`` (``LbfgsState``) is where
     the loop starts (the history starts empty); ``c`` (``LbfgsConstants``).  The pair
     list ``nbr`` is kept and rebuilt as in ``fire.fire_loop``; ``u`` and ``arc`` None
-    (frictionless disks) restrict the loop to the translations.
+    (frictionless disks) restrict the loop to the translations, with work arrays of
+    nc = 2 coordinates a particle (``Lbfgs.work``).
 
     No fastmath here: compiling a fastmath caller first changed the cached code of the
     force kernels it calls, and with it FIRE's trajectories.
     """
     tol, max_iter, floor, gamma0, max_step, c1 = c.tol, c.max_iter, c.floor, c.gamma0, \
         c.max_step, c.c1
-    S, Y, rho, alph, d, x_old, f_old = work
+    S, Y, rho, alph, d, g, x_old, f_old = work
     pairs, table, ref, rank = nbr.pairs, nbr.table, nbr.ref, nbr.rank
     reach, skin, angles = nbr.reach, nbr.skin, nbr.angles
     it, npairs, scale = state.evaluations, int(state.npairs), state.scale
     N = pos.shape[0]
-    nc = 2 if u is None else 3
-    if u is None:
-        S[:, :, 2] = 0.0
-        Y[:, :, 2] = 0.0
-    else:
+    nc = d.shape[1]
+    n = N * nc
+    # flat views for the recursion, made once a call (each numba reshape calls a C helper)
+    d_, g_ = d.reshape(n), g.reshape(n)
+    S_, Y_ = S.reshape(S.shape[0], n), Y.reshape(Y.shape[0], n)
+    if u is not None:
         for i in range(N):
             arc[i] = rad[i] * u[i]
     limit = displacement_limit(rad, reach, skin, scale)
@@ -197,19 +198,22 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force, work, state, c)
         if it >= max_iter:
             status = MAX_ITER
             break
-        _direction(force, d, S, Y, rho, alph, stored, newest, gamma)
-        Fd = dot(force.reshape(N * 3), d.reshape(N * 3))
+        for i in range(N):
+            for a in range(nc):
+                g[i, a] = force[i, a]
+        _direction(g_, d_, S_, Y_, rho, alph, stored, newest, gamma)
+        Fd = dot(g_, d_)
         if not Fd > 0.0:
             stored, gamma = 0, gamma0
-            _direction(force, d, S, Y, rho, alph, 0, newest, gamma0)
-            Fd = dot(force.reshape(N * 3), d.reshape(N * 3))
+            _direction(g_, d_, S_, Y_, rho, alph, 0, newest, gamma0)
+            Fd = dot(g_, d_)
         dm = 0.0
         for i in range(N):
             x_old[i, 0], x_old[i, 1] = pos[i, 0], pos[i, 1]
-            x_old[i, 2] = arc[i] if u is not None else 0.0
-            f_old[i, 0], f_old[i, 1], f_old[i, 2] = force[i, 0], force[i, 1], force[i, 2]
+            f_old[i, 0], f_old[i, 1] = g[i, 0], g[i, 1]
             dm = max(dm, d[i, 0] ** 2 + d[i, 1] ** 2)
             if u is not None:
+                x_old[i, 2], f_old[i, 2] = arc[i], g[i, 2]
                 dm = max(dm, d[i, 2] ** 2)
         dmax = math.sqrt(dm)
         t = min(1.0, max_step / dmax) if dmax > 0.0 else 1.0
@@ -252,8 +256,8 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force, work, state, c)
             for a in range(nc):
                 s_k[i, a] = t * d[i, a]
                 y_k[i, a] = f_old[i, a] - force[i, a]
-        sy = dot(s_k.reshape(N * 3), y_k.reshape(N * 3))
-        yy = dot(y_k.reshape(N * 3), y_k.reshape(N * 3))
+        sy = dot(S_[newest], Y_[newest])
+        yy = dot(Y_[newest], Y_[newest])
         if sy > 0.0 and yy > 0.0:
             rho[newest] = 1.0 / sy
             gamma = sy / yy
@@ -278,26 +282,28 @@ class Lbfgs:
         self.fire = fire if fire is not None else Fire()
         self._work = None
 
-    def work(self, N: int) -> LbfgsWork:
-        """Work arrays for N particles, kept between calls."""
+    def work(self, N: int, nc: int = 3) -> LbfgsWork:
+        """Work arrays for N particles of nc coordinates each, kept between calls."""
         m = self.params.memory
-        if self._work is None or self._work.d.shape[0] != N:
-            self._work = LbfgsWork(np.zeros((m, N, 3)), np.zeros((m, N, 3)), np.zeros(m),
-                                   np.zeros(m), np.zeros((N, 3)), np.zeros((N, 3)),
-                                   np.zeros((N, 3)))
+        if self._work is None or self._work.d.shape != (N, nc):
+            self._work = LbfgsWork(np.zeros((m, N, nc)), np.zeros((m, N, nc)), np.zeros(m),
+                                   np.zeros(m), *(np.zeros((N, nc)) for _ in range(4)))
         return self._work
+
+    def constants(self, system: System, floor: float) -> LbfgsConstants:
+        """L-BFGS's constants for ``system`` with the floor ``floor``."""
+        p = self.params
+        return LbfgsConstants(self.fire.params.tol, float(p.max_iter), floor, p.gamma0,
+                              p.max_step * float(system.radii.min()), p.c1)
 
     def minimise(self, system: System, surface: Surface, floor: float = 0.0,
                  confirm: bool | None = None) -> MinimiseResult:
         """L-BFGS, then (unless it stopped below the floor) FIRE with ``confirm``."""
         system.prepare(surface)
-        p, u, arc = self.params, None, None
-        if not surface.smooth:
-            u, arc = system.u, system.arc
-        c = LbfgsConstants(self.fire.params.tol, float(p.max_iter), floor, p.gamma0,
-                           p.max_step * float(system.radii.min()), p.c1)
+        u, arc = (None, None) if surface.smooth else (system.u, system.arc)
+        c = self.constants(system, floor)
         state = LbfgsState(0.0, 0.0, 0.0, 0.0, 1.0)
-        work, params = self.work(system.N), surface.params
+        work, params = self.work(system.N, 2 if surface.smooth else 3), surface.params
 
         def loop():
             nonlocal state

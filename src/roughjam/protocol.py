@@ -19,9 +19,9 @@ import numpy as np
 from . import checks
 from .analysis import Analysis, analyse
 from .fire import Fire, FireParams
-from .fire_protocol import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
+from .protocol_loop import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
                             START, ProtocolState, compress)
-from .lbfgs import LbfgsParams
+from .lbfgs import Lbfgs, LbfgsParams
 from .minimisers import MINIMISERS, make_minimiser
 from .model import Configuration
 from .result import Status
@@ -247,7 +247,8 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         lbfgs: LbfgsParams = LbfgsParams(), observer: Observer | None = None) -> Packing:
     """Run the protocol once; deterministic for a given seed.
 
-    With FIRE and no observer the steps run compiled (``fire_protocol.compress_loop``),
+    With FIRE or L-BFGS and no observer the steps run compiled
+    (``protocol_loop.compress_loop``),
     with the packing of the Python loop (``_python_step``) bit for bit.
 
     Args:
@@ -271,7 +272,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     work = [res.fire_steps, res.lbfgs_evaluations, res.md_steps]
     floor = params.v_low * params.N if params.stop_below_window else 0.0
     ps = ProtocolState(system.phi, params.dphi, system.L, 0.0, 0.0, START, RUNNING,
-                       float(res.status), res.energy, res.max_residual, 0.0)
+                       float(res.status), res.energy, res.max_residual, 0.0, 0.0)
 
     def notify(event, state, **extra):
         if observer is not None:
@@ -296,12 +297,12 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
     if not res.converged:
         return end("failed", f"relaxing the random start: {stage(res)} {res.message}")
     notify("start", ps)
-    compiled = observer is None and isinstance(minimiser, Fire)
+    compiled = observer is None and isinstance(minimiser, (Fire, Lbfgs))
     done = 0.0
     while ps.event == RUNNING:
         steps = ps.steps
         if compiled:
-            ps = compress(minimiser, system, surface, params, ps, floor)
+            ps, last = compress(minimiser, system, surface, params, ps, floor)
         else:
             ps, res = _python_step(system, minimiser, surface, params, ps, floor, work, notify)
         if progress is not None and ps.steps > steps:
@@ -310,8 +311,10 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
                           iterations=int(ps.iterations - done)))
             done = ps.iterations
     if compiled:
-        work[0] += int(ps.iterations)
-    return end(*_outcome(ps, system, params, "fire" if compiled or res is None else stage(res)))
+        work[0] += int(ps.iterations - ps.evaluations)
+        work[1] += int(ps.evaluations)
+    return end(*_outcome(ps, system, params, last if compiled
+                         else "fire" if res is None else stage(res)))
 
 
 def _outcome(ps: ProtocolState, system: System, params: JamParams, minimiser: str) -> tuple:
@@ -351,7 +354,8 @@ def _python_step(system, minimiser, surface, params, ps, floor, work, notify):
         work[:] = [w + d for w, d in zip(work, (r.fire_steps, r.lbfgs_evaluations, r.md_steps))]
     ps = ps._replace(phi=phi, L=L, steps=ps.steps + 1, status=float(res.status), energy=res.energy,
                      max_residual=res.max_residual,
-                     iterations=ps.iterations + sum(r.iterations for r in results))
+                     iterations=ps.iterations + sum(r.iterations for r in results),
+                     evaluations=ps.evaluations + sum(r.lbfgs_evaluations for r in results))
     if not (res.converged or res.status == Status.BELOW_FLOOR):
         return ps._replace(event=NOT_CONVERGED), res
     notify("step", ps)

@@ -1,15 +1,16 @@
-"""The paper's protocol with FIRE, compiled: many compression steps in one call.
+"""The paper's protocol with FIRE or L-BFGS, compiled: many compression steps in one call.
 
 ``protocol.jam`` takes its steps in Python around any minimiser.  With FIRE (the
-default) and no observer it hands them to ``compress_loop`` instead, which takes the
-same decisions on the same floats, so that the packing is the same bit for bit
-(tests/test_protocol.py compares the two paths): one step is
+default) or L-BFGS and no observer it hands them to ``compress_loop`` instead, which
+takes the same decisions on the same floats, so that the packing is the same bit for
+bit (tests/test_protocol.py compares the two paths): one step is
 
     phi -> phi + dphi, L = sqrt(pi sum_i R_i^2 / phi), x -> (L / L_old) x,
-    FIRE from rest (``fire.fire_loop``) with the floor v_low N (0 if not
-    ``stop_below_window``), confirmed on a fresh pair list for rough surfaces
-    (``fire.Fire.minimise``); a converged minimum with v_low < V/N < v_high is
-    minimised once more from rest, without floor and confirmed,
+    with L-BFGS, ``lbfgs.lbfgs_loop`` with the floor v_low N (0 if not
+    ``stop_below_window``), done if it stops below the floor (``lbfgs.Lbfgs.minimise``);
+    FIRE from rest (``fire.fire_loop``) with the same floor, confirmed on a fresh pair
+    list for rough surfaces (``fire.Fire.minimise``); a converged minimum with
+    v_low < V/N < v_high is minimised once more, without floor and confirmed,
 
 then the bisection: jammed if v_low < V/N < v_high, dphi -> -dphi/2 on V/N >= v_low
 while compressing or V/N <= v_low while decompressing.  Python is left only for what
@@ -27,15 +28,20 @@ import numba as nb
 import numpy as np
 
 from .fire import Fire, FireState, fire_loop
+from .lbfgs import Lbfgs, LbfgsState, lbfgs_loop
 from .neighbours import build_pairs
-from .result import BELOW_FLOOR, CONVERGED, LIST_FULL
+from .result import BELOW_FLOOR, CONVERGED, LIST_FULL, NOT_FINITE
 
 ProtocolState = namedtuple("ProtocolState", "phi dphi L steps flips phase event status "
-                                            "energy max_residual iterations")
+                                            "energy max_residual iterations evaluations")
 ProtocolState.__doc__ = """Where the compiled protocol is (all float64): phi, dphi and the box side
 L, the steps and flips so far, the ``phase`` of the current step, the ``event`` that
-ended the last call, the last minimisation's status, energy and max residual, and the
-FIRE iterations of the protocol so far."""
+ended the last call, the last minimisation's status, energy and max residual, the
+iterations (FIRE steps and L-BFGS evaluations) of the protocol so far, and of those
+the L-BFGS evaluations."""
+LbfgsRun = namedtuple("LbfgsRun", "work c c_confirm")
+LbfgsRun.__doc__ = """L-BFGS in the compiled steps: its ``lbfgs.LbfgsWork`` and its
+``lbfgs.LbfgsConstants`` with the floor and without."""
 ProtocolConstants = namedtuple("ProtocolConstants", "N rad2 v_low v_high dphi_min max_steps "
                                                     "min_box_length dt_start alpha_start batch")
 ProtocolConstants.__doc__ = """The protocol's constants (float64): N, sum_i R_i^2, the window,
@@ -44,8 +50,9 @@ iterations after which a call returns (``BATCH`` / N)."""
 
 BATCH = 4_000_000          # particle-steps between returns to Python (tens of ms)
 
-# phases of a step: before its box change, in its minimisation, in the confirmation
-START, MAIN, CONFIRM = 0.0, 1.0, 2.0
+# phases of a step: before its box change, in its minimisation (FIRE), in the confirmation
+# (FIRE), and the L-BFGS parts of those two
+START, MAIN, CONFIRM, LBFGS_MAIN, LBFGS_CONFIRM = 0.0, 1.0, 2.0, 3.0, 4.0
 # events: why the call returned
 RUNNING, JAMMED, MAX_STEPS, SMALL_BOX, NOT_CONVERGED, DPHI_MIN, REBUILD = range(7)
 
@@ -70,18 +77,22 @@ def _at_rest(vel, npairs, scale, k):
 
 @nb.njit(cache=True)
 def compress_loop(pos, u, arc, rad, inv_rad, params, nbr, vel, force, fs, c, c_confirm, par,
-                  ps, k):
+                  lb, ls, ps, k):
     """Protocol steps from ``ps`` (``ProtocolState``) until an event, or a batch of
-    ``k.batch`` FIRE iterations has been run (RUNNING, at the end of a step).
+    ``k.batch`` iterations has been run (RUNNING, at the end of a step).
 
-    ``fs`` (``fire.FireState``) is the minimisation in progress, ``c`` FIRE's constants
-    with the floor and ``c_confirm`` without; ``u`` and ``arc`` None for frictionless
-    disks, as in ``fire.fire_loop``, ``par`` its parallel buffers or None.  On REBUILD
-    the pair list is full: the caller enlarges and rebuilds it and calls again, which
-    resumes the step where it stopped.  Returns (ProtocolState, FireState).
+    ``fs`` (``fire.FireState``) is the FIRE minimisation in progress, ``c`` FIRE's
+    constants with the floor and ``c_confirm`` without; ``u`` and ``arc`` None for
+    frictionless disks, as in ``fire.fire_loop``, ``par`` its parallel buffers or None.
+    ``lb`` (``LbfgsRun``) runs L-BFGS before FIRE in every minimisation (None: FIRE
+    alone), ``ls`` (``lbfgs.LbfgsState``) is the L-BFGS minimisation in progress.  On
+    REBUILD the pair list is full: the caller enlarges and rebuilds it and calls again,
+    which resumes the step where it stopped.  Returns (ProtocolState, FireState,
+    LbfgsState).
     """
     phi, dphi, L, steps, flips, phase = ps.phi, ps.dphi, ps.L, ps.steps, ps.flips, ps.phase
     status, energy, residual, work = int(ps.status), ps.energy, ps.max_residual, ps.iterations
+    evaluations = ps.evaluations
     end = work + k.batch
     event = RUNNING
     while True:
@@ -101,6 +112,23 @@ def compress_loop(pos, u, arc, rad, inv_rad, params, nbr, vel, force, fs, c, c_c
             L = L_new
             fs = _at_rest(vel, fs.npairs, fs.scale * lam, k)
             phase = MAIN
+            if lb is not None:
+                ls = LbfgsState(0.0, fs.npairs, 0.0, 0.0, fs.scale)
+                phase = LBFGS_MAIN
+        if lb is not None:                  # (pruned at compile time for FIRE alone)
+            if phase == LBFGS_MAIN or phase == LBFGS_CONFIRM:
+                status, ls = lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force,
+                                        lb.work, ls, lb.c if phase == LBFGS_MAIN else lb.c_confirm)
+                if status == LIST_FULL:
+                    event = REBUILD
+                    break
+                work += ls.evaluations
+                evaluations += ls.evaluations
+                fs = _at_rest(vel, ls.npairs, ls.scale, k)
+                phase = MAIN if phase == LBFGS_MAIN else CONFIRM
+                if status == BELOW_FLOOR or status == NOT_FINITE:     # L-BFGS alone
+                    energy, residual = ls.energy, ls.max_residual
+                    phase = START
         if phase == MAIN or phase == CONFIRM:
             status, fs = fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, fs,
                                    c if phase == MAIN else c_confirm, par)
@@ -122,6 +150,9 @@ def compress_loop(pos, u, arc, rad, inv_rad, params, nbr, vel, force, fs, c, c_c
             if phase == MAIN and status == CONVERGED and k.v_low < energy / k.N < k.v_high:
                 phase = CONFIRM
                 fs = _at_rest(vel, fs.npairs, fs.scale, k)
+                if lb is not None:
+                    ls = LbfgsState(0.0, fs.npairs, 0.0, 0.0, fs.scale)
+                    phase = LBFGS_CONFIRM
                 continue
         steps += 1
         phase = START
@@ -141,15 +172,19 @@ def compress_loop(pos, u, arc, rad, inv_rad, params, nbr, vel, force, fs, c, c_c
         if work >= end:
             break
     return ProtocolState(phi, dphi, L, steps, flips, phase, float(event), float(status), energy,
-                         residual, work), fs
+                         residual, work, evaluations), fs, ls
 
 
-def compress(fire: Fire, system, surface, params, ps: ProtocolState,
-             floor: float) -> ProtocolState:
+def compress(minimiser: Fire | Lbfgs, system, surface, params, ps: ProtocolState,
+             floor: float) -> tuple[ProtocolState, str]:
     """Run ``compress_loop`` on ``system`` (a ``System``) from ``ps`` until its next event
     (RUNNING after a batch); the pair list is enlarged and the call resumed whenever it
     is full (``System.run``).  ``params`` is the ``JamParams``, ``floor`` the floor of
-    the minimisations (v_low N, or 0)."""
+    the minimisations (v_low N, or 0).  Returns the new state and the minimiser whose
+    status the last minimisation ended with ("lbfgs" if L-BFGS stopped without FIRE
+    taking a step, as ``protocol.stage`` names it; else "fire")."""
+    lbfgs = minimiser if isinstance(minimiser, Lbfgs) else None
+    fire = minimiser.fire if lbfgs is not None else minimiser
     system.prepare(surface)
     c, c_confirm = fire.constants(surface, system, floor), fire.constants(surface, system, 0.0)
     k = ProtocolConstants(float(params.N), float(np.sum(system.radii**2)), params.v_low,
@@ -159,16 +194,24 @@ def compress(fire: Fire, system, surface, params, ps: ProtocolState,
     rough = not surface.smooth
     u, arc = (system.u, system.arc) if rough else (None, None)
     fs = FireState(k.dt_start, k.alpha_start, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    ls = LbfgsState(0.0, 0.0, 0.0, 0.0, 1.0)
+    lb = None if lbfgs is None else LbfgsRun(lbfgs.work(system.N, 2 if surface.smooth else 3),
+                                             lbfgs.constants(system, floor),
+                                             lbfgs.constants(system, 0.0))
 
     def loop():
-        nonlocal ps, fs
-        fs = fs._replace(npairs=float(system.plist.count), scale=system.plist.scale)
-        ps, fs = compress_loop(system.pos, u, arc, system.radii, system.inv_rad,
-                               surface.params, system.neighbours(), system.vel, system.force,
-                               fs, c, c_confirm, fire.blocks(system), ps._replace(event=RUNNING),
-                               k)
+        nonlocal ps, fs, ls
+        count, scale = float(system.plist.count), system.plist.scale
+        fs, ls = fs._replace(npairs=count, scale=scale), ls._replace(npairs=count, scale=scale)
+        ps, fs, ls = compress_loop(system.pos, u, arc, system.radii, system.inv_rad,
+                                   surface.params, system.neighbours(), system.vel,
+                                   system.force, fs, c, c_confirm, fire.blocks(system), lb, ls,
+                                   ps._replace(event=RUNNING), k)
         system.L = ps.L
+        if ps.phase == LBFGS_MAIN or ps.phase == LBFGS_CONFIRM:
+            return (LIST_FULL if ps.event == REBUILD else int(ps.status)), int(ls.npairs), ls.scale
         return (LIST_FULL if ps.event == REBUILD else int(ps.status)), int(fs.npairs), fs.scale
 
     system.run(loop)
-    return ps
+    alone = lbfgs is not None and ls.evaluations > 0 and fs.iterations == 0
+    return ps, "lbfgs" if alone else "fire"
