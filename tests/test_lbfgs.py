@@ -37,7 +37,7 @@ def run_lbfgs_only(m, system, surface):
     state = LbfgsState(0.0, float(system.plist.count), 0.0, 0.0, system.plist.scale)
     status, state = lbfgs_loop(system.pos, system.u, system.arc, system.radii, system.inv_rad,
                                system.L, surface.params, system.neighbours(), system.force,
-                               m.work(system.N), state, c)
+                               m.work(system.N, 3), state, c)
     return Status(status), state
 
 

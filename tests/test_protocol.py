@@ -145,6 +145,7 @@ def python_loop(**kw):
     (smooth_disks(), JamParams(N=32, minimiser="lbfgs"), FireParams()),
     (smooth_disks(), JamParams(N=32, minimiser="lbfgs", stop_below_window=False), FireParams()),
     (smooth_disks(), JamParams(N=32, minimiser="lbfgs"), FireParams(max_iter=30)),  # FIRE fails
+    (smooth_disks(), JamParams(N=32, minimiser="lbfgs", dphi_min=1e-6), FireParams()),
     (TriangleSurface(n=100, mu=0.5, eps=0.1), JamParams(N=32, minimiser="lbfgs"), FireParams()),
 ])
 def test_compiled_steps_give_the_python_loops_packing_bit_for_bit(surface, params, fire):
@@ -160,7 +161,9 @@ def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch, mi
     whenever the compression adds a pair, also inside a minimisation: the steps stop, the
     list is enlarged and the minimisation goes on where it stopped.  FIRE reaches the
     packing of a roomy list bit for bit; L-BFGS starts its history afresh there
-    (``lbfgs_loop``), so its packing depends on where the list filled, and is jammed."""
+    (``lbfgs_loop``), so its packing depends on where the list filled (and here also on the
+    path: this patch trims the lists built from Python, not those built in compiled code),
+    and is jammed."""
     from roughjam import neighbours
 
     surface = TriangleSurface(n=100, mu=0.5, eps=0.1)
@@ -180,6 +183,13 @@ def test_compiled_steps_resume_exactly_after_the_pair_list_fills(monkeypatch, mi
         assert same_packing(packing, roomy)
     else:
         assert packing.status == roomy.status == "jammed" and packing.lbfgs_evaluations > 0
+
+
+def test_a_failed_lbfgs_step_is_reported_from_the_compiled_steps():
+    """FIRE's cap, hit after L-BFGS handed over, ends the jam inside the steps, named."""
+    p = jam(smooth_disks(), JamParams(N=32, minimiser="lbfgs"), 3, FireParams(max_iter=30))
+    assert p.status == "failed" and p.steps > 0 and p.reason.startswith("fire ")
+    assert p.lbfgs_evaluations > 0
 
 
 def test_compiled_steps_report_progress_by_batches():

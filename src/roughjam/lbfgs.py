@@ -166,7 +166,9 @@ def lbfgs_loop(pos, u, arc, rad, inv_rad, L, params, nbr, force, work, state, c)
     reach, skin, angles = nbr.reach, nbr.skin, nbr.angles
     it, npairs, scale = state.evaluations, int(state.npairs), state.scale
     N = pos.shape[0]
-    nc = d.shape[1]
+    nc = 2 if u is None else 3
+    if d.shape[1] != nc:
+        raise ValueError("lbfgs_loop: work arrays need nc = 2 (frictionless, u None) or 3")
     n = N * nc
     # flat views for the recursion, made once a call (each numba reshape calls a C helper)
     d_, g_ = d.reshape(n), g.reshape(n)
@@ -282,7 +284,7 @@ class Lbfgs:
         self.fire = fire if fire is not None else Fire()
         self._work = None
 
-    def work(self, N: int, nc: int = 3) -> LbfgsWork:
+    def work(self, N: int, nc: int) -> LbfgsWork:
         """Work arrays for N particles of nc coordinates each, kept between calls."""
         m = self.params.memory
         if self._work is None or self._work.d.shape != (N, nc):

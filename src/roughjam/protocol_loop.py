@@ -7,7 +7,8 @@ bit (tests/test_protocol.py compares the two paths): one step is
 
     phi -> phi + dphi, L = sqrt(pi sum_i R_i^2 / phi), x -> (L / L_old) x,
     with L-BFGS, ``lbfgs.lbfgs_loop`` with the floor v_low N (0 if not
-    ``stop_below_window``), done if it stops below the floor (``lbfgs.Lbfgs.minimise``);
+    ``stop_below_window``), done if it stops below the floor or at a non-finite value
+    (``lbfgs.Lbfgs.minimise``);
     FIRE from rest (``fire.fire_loop``) with the same floor, confirmed on a fresh pair
     list for rough surfaces (``fire.Fire.minimise``); a converged minimum with
     v_low < V/N < v_high is minimised once more, without floor and confirmed,
