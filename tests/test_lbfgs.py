@@ -84,3 +84,14 @@ def test_invalid_lbfgs_params_rejected(kw):
 def test_unknown_minimiser_rejected():
     with pytest.raises(ValueError, match="^minimiser must be 'fire' or 'lbfgs'"):
         minimise(random_configuration(N=16, phi=0.3, seed=1), smooth_disks(), minimiser="cg")
+
+
+def test_lbfgs_refuses_work_arrays_narrower_than_the_coordinates():
+    """Rough disks have 3 coordinates a particle: N x 2 work arrays would be overrun."""
+    surface = TriangleSurface(n=100, mu=0.5, eps=0.1)
+    system = System(random_configuration(N=16, phi=0.7, seed=1), surface, FireParams().skin)
+    system.prepare(surface)
+    m = Lbfgs()
+    m.work = lambda N, nc: Lbfgs.work(m, N, 2)
+    with pytest.raises(ValueError, match="nc = 2"):
+        run_lbfgs_only(m, system, surface)
