@@ -37,7 +37,7 @@ from .fire import Fire
 from .neighbours import build_pairs, displacement_limit, max_displacement2
 from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, STALLED,
                      MinimiseResult, Status)
-from .surfaces import Surface
+from .surfaces import Surface, n_coordinates
 from .system import System
 
 LbfgsState = namedtuple("LbfgsState", "evaluations npairs energy max_residual scale")
@@ -305,7 +305,7 @@ class Lbfgs:
         u, arc = (None, None) if surface.smooth else (system.u, system.arc)
         c = self.constants(system, floor)
         state = LbfgsState(0.0, 0.0, 0.0, 0.0, 1.0)
-        work, params = self.work(system.N, 2 if surface.smooth else 3), surface.params
+        work, params = self.work(system.N, n_coordinates(surface)), surface.params
 
         def loop():
             nonlocal state

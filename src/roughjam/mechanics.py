@@ -47,7 +47,7 @@ from . import kernels
 from .analysis import analyse, equilibrium_matrix
 from .model import Configuration, check_box
 from .neighbours import PairList
-from .surfaces import Surface
+from .surfaces import Surface, n_coordinates
 
 DENSE_LIMIT = 4000          # dense eigensolver up to this many coordinates
 ZERO_MODE_TOL = 1e-9        # |lambda| below this times lambda_max counts as a zero mode
@@ -254,7 +254,7 @@ def hessian(config: Configuration, surface: Surface) -> scipy.sparse.csr_matrix:
 def mechanical_coordinates(surface: Surface, rattler: np.ndarray) -> np.ndarray:
     """Indices into q of the coordinates that carry the mechanics: the non-rattlers'
     x, y and (for mu > 0) s."""
-    per = 2 if surface.smooth else 3
+    per = n_coordinates(surface)
     keep = np.flatnonzero(~np.asarray(rattler))
     return (3 * keep[:, None] + np.arange(per)[None, :]).ravel()
 

@@ -32,6 +32,7 @@ from .fire import Fire, FireState, fire_loop
 from .lbfgs import Lbfgs, LbfgsState, lbfgs_loop
 from .neighbours import build_pairs
 from .result import BELOW_FLOOR, CONVERGED, LIST_FULL, NOT_FINITE
+from .surfaces import n_coordinates
 
 ProtocolState = namedtuple("ProtocolState", "phi dphi L steps flips phase event status "
                                             "energy max_residual iterations evaluations")
@@ -196,7 +197,7 @@ def compress(minimiser: Fire | Lbfgs, system, surface, params, ps: ProtocolState
     u, arc = (system.u, system.arc) if rough else (None, None)
     fs = FireState(k.dt_start, k.alpha_start, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
     ls = LbfgsState(0.0, 0.0, 0.0, 0.0, 1.0)
-    lb = None if lbfgs is None else LbfgsRun(lbfgs.work(system.N, 2 if surface.smooth else 3),
+    lb = None if lbfgs is None else LbfgsRun(lbfgs.work(system.N, n_coordinates(surface)),
                                              lbfgs.constants(system, floor),
                                              lbfgs.constants(system, 0.0))
 
@@ -209,9 +210,8 @@ def compress(minimiser: Fire | Lbfgs, system, surface, params, ps: ProtocolState
                                    system.force, fs, c, c_confirm, fire.blocks(system), lb, ls,
                                    ps._replace(event=RUNNING), k)
         system.L = ps.L
-        if ps.phase == LBFGS_MAIN or ps.phase == LBFGS_CONFIRM:
-            return (LIST_FULL if ps.event == REBUILD else int(ps.status)), int(ls.npairs), ls.scale
-        return (LIST_FULL if ps.event == REBUILD else int(ps.status)), int(fs.npairs), fs.scale
+        last = ls if ps.phase in (LBFGS_MAIN, LBFGS_CONFIRM) else fs    # the running minimiser
+        return (LIST_FULL if ps.event == REBUILD else int(ps.status)), int(last.npairs), last.scale
 
     system.run(loop)
     alone = lbfgs is not None and ls.evaluations > 0 and fs.iterations == 0

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from .base import Surface
+from .base import Surface, n_coordinates
 from .sine import SineSurface
 from .triangle import TriangleSurface
 
@@ -37,4 +37,4 @@ def smooth_disks() -> TriangleSurface:
 
 
 __all__ = ["PROFILES", "SineSurface", "Surface", "TriangleSurface", "from_attrs",
-           "smooth_disks", "surface_class"]
+           "n_coordinates", "smooth_disks", "surface_class"]

@@ -28,6 +28,12 @@ def check_amplitude(surface, parameter: str = "mu") -> None:
                          f"max f = {surface.max_f:.3g})")
 
 
+def n_coordinates(surface) -> int:
+    """The coordinates a particle moves in on ``surface``: x, y and, unless the surface
+    is smooth (mu = 0, harmonic disks, whose angles do not enter h), s = R u."""
+    return 2 if surface.smooth else 3
+
+
 @runtime_checkable
 class Surface(Protocol):
     """A particle surface r(theta) = R (1 + f(theta)) of period pi in theta.
