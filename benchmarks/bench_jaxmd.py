@@ -407,7 +407,7 @@ def main():
         print(f"{seed:>4} {row['rj_t']:>8.2f} {row['jm_t']:>9.2f} {row['jm_t'] / row['rj_t']:>7.1f} "
               f"{row['rj_it']:>12} {row['jm_it']:>14} {r_phi:>10.6f} {q['phi_J']:>11.6f} "
               f"{1e6 * row['rj_t'] / max(row['rj_it'], 1):>8.2f} "
-              f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {d.wall_time:>12.2f} "
+              f"{1e6 * row['jm_t'] / max(row['jm_it'], 1):>8.2f} {row['d_t']:>12.2f} "
               f"{(d.fire_steps + d.lbfgs_evaluations):>8} {d_phi:>9.6f} {row['w_t']:>7.2f} "
               f"{row['w_it']:>8} {row['w_phi']:>9.6f} {row['b_t']:>7.2f} {row['b_it']:>8} "
               f"{b_phi:>9.6f}", flush=True)
