@@ -224,7 +224,7 @@ def add_contact_forces(pos, vel, rad, L, pairs, table, npairs, xi, k_t, mu, dt, 
     (w x d_m) / |d_m| = (w . t) r / |d_m| = (w . t)(1 + (dt/2) d.w / r^2) + O(dt^2 w^2 / r^2).
     With t at the end of the step instead, the energy balance of a step is only first
     order: undamped MD with elastic springs drifted by O(dt) per unit time.  (A
-    gather / branch-free vectorised evaluation / scatter split of this loop, as the rough
+    gather / branch-free evaluation / scatter split of this loop, as the rough
     kernel has, was not measurably faster at N = 128.)
     """
     V_n = 0.0

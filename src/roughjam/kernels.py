@@ -221,9 +221,10 @@ def _gather_rough(pos, arc, L, pairs, table, lo, hi):
 def _evaluate_pairs(table, lo, hi, params):
     """Rows F_X, F_Y, G, V of pairs lo to hi - 1 (``rough_terms`` of each) and
     SERIES_OK, 1 where the angle series holds (0: the pair needs atan2).  No branches,
-    no division but 1/r, and contiguous rows, so that the compiler vectorises it;
-    ``error_model="numpy"`` lets a bad lane give inf/nan instead of raising (such
-    lanes are flagged 0 and recomputed).  ``params`` is a tuple, so it cannot alias
+    no division but 1/r, and contiguous rows (LLVM does not vectorise the loop, since
+    it reads and writes rows of one array: docs/minimisers.md, "The pair table");
+    ``error_model="numpy"`` lets a bad pair give inf/nan instead of raising (such
+    pairs are flagged 0 and recomputed).  ``params`` is a tuple, so it cannot alias
     ``table``."""
     for k in range(lo, hi):
         c, s, dx, dy = table[COS, k], table[SIN, k], table[D_X, k], table[D_Y, k]
@@ -260,7 +261,7 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
     force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must
     hold every pair that can touch.  Three passes over the pair table
     (``neighbours.TABLE_ROWS``): gather each pair's geometry, evaluate every pair at
-    once (``_evaluate_pairs``, vectorised), scatter to the particles.
+    once (``_evaluate_pairs``, branch-free), scatter to the particles.
     """
     _gather_rough(pos, arc, L, pairs, table, 0, npairs)
     _evaluate_pairs(table, 0, npairs, params)
@@ -297,8 +298,8 @@ def block(b, n, size):
     """(lo, hi): block b of n items in blocks of ``size`` holds items lo to hi - 1.
 
     Unsigned, so that the loops over a block index without numba's wrap-around of
-    negative indices, which would keep LLVM from vectorising them (``_evaluate_pairs``
-    ran 4 times slower with signed bounds).
+    negative indices, a compare and a select per access (``_evaluate_pairs`` ran 4 times
+    slower with signed bounds).
     """
     lo = b * size
     return np.uint64(lo), np.uint64(min(lo + size, n))
