@@ -19,6 +19,7 @@ from pathlib import Path
 import numba
 
 import roughjam
+from roughjam.files import atomic_write
 import bench_engine
 import bench_parallel
 import bench_jam
@@ -100,7 +101,7 @@ frictionless one at N = 4096 and a rough one (n = 10^4, mu = 1, eps = 0.01) at N
     old = a.out.read_text() if a.out.exists() else ""
     at = old.find("\n" + MARKER)
     head = old[:at + 1] if at >= 0 else "# Performance\n\n"
-    a.out.write_text(head + MARKER + text)
+    atomic_write(a.out, lambda tmp: tmp.write_text(head + MARKER + text))
     print(f"wrote {a.out}")
 
 
