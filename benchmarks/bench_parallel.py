@@ -4,15 +4,27 @@
 one (docs/performance.md) on T threads, set by ``numba.set_num_threads`` (NUMBA_NUM_THREADS,
 by default the number of cores, must allow T).  A FIRE iteration is timed as in
 ``bench_engine.per_iteration`` (the same run repeated, best of ``--trials``), the engines in
-turn; the jams (frictionless at ``--jam-n``, rough n = 1e4, mu = 1, eps = 0.01 at
-``--rough-n``) run once per engine, and the parallel engine's packings on 1 and T threads must
-be the same bit for bit (checked; the serial engine's differs by rounding).  The speed-up is
+turn.  The jams are a frictionless one at ``--jam-n`` and a rough one (n = 1e4, mu = 1,
+eps = 0.01) at ``--rough-n``: the serial engine's once, the parallel engine's on 1 and T
+threads in turn, stage by stage (``InTurn``): the relaxation of the start, then each batch of
+the compiled protocol (``protocol_loop.compress``, at least ``BATCH`` / N FIRE steps, to the
+end of a protocol step) runs from copies of one state on 1 thread and on T, the order
+alternating; both must give the same bits (checked; the serial engine's packing differs by
+rounding), and the jam goes on from them.  A machine whose speed drifts over minutes then
+slows both sides alike, which two whole jams one after the other do not.  The speed-up is
 the time on 1 thread over the time on T threads, both with the parallel engine.
+``--interleaved`` runs only the frictionless jam that way and prints its speed-up by stage
+of phi, with the CPU time stolen by the hypervisor on each side where the kernel reports it
+(/proc/stat).
 Usage:
     python benchmarks/bench_parallel.py [--sizes 512,1024,2048,4096,16384] [--threads 2]
     python benchmarks/bench_parallel.py --quick      # sizes 512, 2048; jams at N = 512, 256
+    python benchmarks/bench_parallel.py --interleaved [--jam-n 4096]
 """
 import argparse
+import copy
+import math
+import os
 import time
 
 import numba
@@ -20,6 +32,7 @@ import numpy as np
 
 import roughjam as rj
 from roughjam.protocol import JamParams, jam, random_start
+from roughjam.protocol_loop import JAMMED, RUNNING, START, ProtocolState, compress
 
 from bench_engine import best_of
 
@@ -68,21 +81,105 @@ def one_jam(surface, N, seed, fire_kw, threads):
     return p, time.perf_counter() - t
 
 
+def stolen() -> float:
+    """Seconds of CPU time the hypervisor took from this machine's CPUs so far (the
+    "steal" field of /proc/stat, summed over the CPUs); NaN where it is not reported."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return math.nan
+
+
+class InTurn:
+    """Runs each stage of a jam on copies of one ``rj.System`` on 1 and T threads in turn
+    (the order alternating), checks that both give the same bits, and goes on from them."""
+
+    def __init__(self, system: rj.System, threads: int):
+        self.system, self.threads = system, threads
+        self.seconds = {1: 0.0, threads: 0.0}
+        self.stolen = {1: 0.0, threads: 0.0}
+        self.stages = []          # (phi at the start, seconds on 1 thread, on T)
+
+    def __call__(self, run):
+        """``run(system)`` on both thread counts; returns its result."""
+        out, T = {}, self.threads
+        for k in ((1, T) if len(self.stages) % 2 == 0 else (T, 1)):
+            s = copy.deepcopy(self.system)
+            numba.set_num_threads(k)
+            t, st = time.perf_counter(), stolen()
+            result = run(s)
+            out[k] = (time.perf_counter() - t, result, s)
+            self.stolen[k] += stolen() - st
+        (t1, r1, s1), (tT, rT, sT) = out[1], out[T]
+        if r1 != rT or not all(np.array_equal(getattr(s1, a), getattr(sT, a))
+                               for a in ("pos", "u", "vel", "force")):
+            raise RuntimeError(f"1 and {T} threads part at phi = {self.system.phi:.6f}")
+        self.seconds[1] += t1
+        self.seconds[T] += tT
+        self.stages.append((self.system.phi, t1, tT))
+        self.system = sT
+        return rT
+
+
+def interleaved_jam(surface, N, seed, threads) -> tuple[ProtocolState, int, InTurn]:
+    """``protocol.jam`` with the parallel engine, its start's relaxation and each batch of
+    its compiled steps (``protocol_loop.compress``) run ``InTurn`` (module docstring).
+
+    Returns the ProtocolState at the end, the FIRE steps (the relaxation's included, as in
+    ``Packing.fire_steps``) and the ``InTurn`` with the times."""
+    params = JamParams(N=N)
+    fire = rj.Fire(rj.FireParams(parallel_from=2))
+    turn = InTurn(rj.System(random_start(params, seed), surface, fire.params.skin), threads)
+    start = turn(lambda s: fire.minimise(s, rj.smooth_disks()))
+    ps = ProtocolState(turn.system.phi, params.dphi, turn.system.L, 0.0, 0.0, START, RUNNING,
+                       0.0, 0.0, 0.0, 0.0, 0.0)
+    floor = params.v_low * params.N
+    while ps.event == RUNNING:
+        ps = turn(lambda s: compress(fire, s, surface, params, ps, floor))[0]
+    return ps, start.fire_steps + int(ps.iterations), turn
+
+
 def jam_table(cases, threads, seed) -> str:
-    names = list(engines(threads))
+    """The serial engine's jam, and the parallel engine's on 1 and T threads in turn."""
     lines = ["| jam | N | engine | status | wall (s) | FIRE steps | us per step | phi_J |",
              "|---|---|---|---|---|---|---|---|"]
     for label, (surface, N) in cases.items():
-        out = {n: one_jam(surface, N, seed, kw, k) for n, (kw, k) in engines(threads).items()}
-        for n, (p, wall) in out.items():
-            phi = p.analysis.measurements.phi_J if p.analysis else float("nan")
-            lines.append(f"| {label} | {N} | {n} | {p.status} | {wall:.1f} | {p.fire_steps} | "
-                         f"{1e6 * wall / max(p.fire_steps, 1):.1f} | {phi:.5f} |")
-        (p1, w1), (pT, wT) = out[names[1]], out[names[2]]
-        same = (np.array_equal(p1.config.positions, pT.config.positions)
-                and np.array_equal(p1.config.angles, pT.config.angles) and p1.steps == pT.steps)
-        lines.append(f"| {label} | {N} | x1 / x{threads} | packings {'identical' if same else 'DIFFER'}"
-                     f" | {w1 / wT:.2f} | | | |")
+        def row(engine, status, wall, steps, phi):
+            lines.append(f"| {label} | {N} | {engine} | {status} | {wall:.1f} | {steps} | "
+                         f"{1e6 * wall / max(steps, 1):.1f} | {phi:.5f} |")
+        p, wall = one_jam(surface, N, seed, dict(parallel_from=0), 1)
+        row("serial", p.status, wall, p.fire_steps,
+            p.analysis.measurements.phi_J if p.analysis else float("nan"))
+        ps, steps, turn = interleaved_jam(surface, N, seed, threads)
+        status = "jammed" if ps.event == JAMMED else f"stopped (event {int(ps.event)})"
+        for k in (1, threads):
+            row(f"parallel x{k}", status, turn.seconds[k], steps, ps.phi)
+        lines.append(f"| {label} | {N} | x1 / x{threads} | the same bits in all "
+                     f"{len(turn.stages)} stages | {turn.seconds[1] / turn.seconds[threads]:.2f}"
+                     f" | | | |")
+    return "\n".join(lines)
+
+
+def interleaved_table(N, seed, threads, edges=(0.5, 0.7, 0.8)) -> str:
+    """``interleaved_jam`` of the frictionless jam, by stage of phi (markdown)."""
+    ps, steps, turn = interleaved_jam(JAMS["frictionless"], N, seed, threads)
+    end = "jammed" if ps.event == JAMMED else f"stopped (event {int(ps.event)})"
+    lines = [f"frictionless N = {N}, seed {seed}: {end} at phi = {ps.phi:.6f} after {steps} FIRE "
+             f"steps, in {len(turn.stages)} stages with the same bits on 1 and {threads} threads; "
+             f"CPU time stolen by the hypervisor (/proc/stat): {turn.stolen[1]:.1f} s on 1 "
+             f"thread, {turn.stolen[threads]:.1f} s on {threads}\n",
+             f"| phi | stages | 1 thread (s) | {threads} threads (s) | speed-up |",
+             "|---|---|---|---|---|"]
+    bounds = (0.0,) + tuple(edges) + (1.0,)
+    for lo, hi in zip(bounds, bounds[1:]):
+        sel = [st for st in turn.stages if lo <= st[0] < hi]
+        if sel:
+            a, b = sum(x[1] for x in sel), sum(x[2] for x in sel)
+            lines.append(f"| [{lo:g}, {hi:g}) | {len(sel)} | {a:.1f} | {b:.1f} | {a / b:.2f} |")
+    t1, tT = turn.seconds[1], turn.seconds[threads]
+    lines.append(f"| whole jam | {len(turn.stages)} | {t1:.1f} | {tT:.1f} | **{t1 / tT:.2f}** |")
     return "\n".join(lines)
 
 
@@ -108,11 +205,17 @@ def main():
     ap.add_argument("--rough-n", type=int, default=1024, help="N of the rough jam")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="sizes 512, 2048; jams at N = 512, 256")
+    ap.add_argument("--interleaved", action="store_true",
+                    help="only the frictionless jam at --jam-n, 1 and T threads batch by batch")
     a = ap.parse_args()
     if a.quick:
         a.sizes, a.trials, a.jam_n, a.rough_n = "512,2048", 3, 512, 256
     if not 2 <= a.threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"--threads must be in [2, NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}]")
+    if a.interleaved:
+        one_jam(JAMS["frictionless"], 64, 0, dict(parallel_from=2), a.threads)   # compile
+        print(interleaved_table(a.jam_n, a.seed, a.threads))
+        return
     print(report([int(s) for s in a.sizes.split(",")], a.threads, a.trials, a.jam_n, a.rough_n,
                  a.seed))
 
