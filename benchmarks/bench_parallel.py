@@ -123,6 +123,10 @@ class InTurn:
         return rT
 
 
+def ending(ps: ProtocolState) -> str:
+    return "jammed" if ps.event == JAMMED else f"stopped (event {int(ps.event)})"
+
+
 def interleaved_jam(surface, N, seed, threads) -> tuple[ProtocolState, int, InTurn]:
     """``protocol.jam`` with the parallel engine, its start's relaxation and each batch of
     its compiled steps (``protocol_loop.compress``) run ``InTurn`` (module docstring).
@@ -153,9 +157,8 @@ def jam_table(cases, threads, seed) -> str:
         row("serial", p.status, wall, p.fire_steps,
             p.analysis.measurements.phi_J if p.analysis else float("nan"))
         ps, steps, turn = interleaved_jam(surface, N, seed, threads)
-        status = "jammed" if ps.event == JAMMED else f"stopped (event {int(ps.event)})"
         for k in (1, threads):
-            row(f"parallel x{k}", status, turn.seconds[k], steps, ps.phi)
+            row(f"parallel x{k}", ending(ps), turn.seconds[k], steps, ps.phi)
         lines.append(f"| {label} | {N} | x1 / x{threads} | the same bits in all "
                      f"{len(turn.stages)} stages | {turn.seconds[1] / turn.seconds[threads]:.2f}"
                      f" | | | |")
@@ -165,8 +168,7 @@ def jam_table(cases, threads, seed) -> str:
 def interleaved_table(N, seed, threads, edges=(0.5, 0.7, 0.8)) -> str:
     """``interleaved_jam`` of the frictionless jam, by stage of phi (markdown)."""
     ps, steps, turn = interleaved_jam(JAMS["frictionless"], N, seed, threads)
-    end = "jammed" if ps.event == JAMMED else f"stopped (event {int(ps.event)})"
-    lines = [f"frictionless N = {N}, seed {seed}: {end} at phi = {ps.phi:.6f} after {steps} FIRE "
+    lines = [f"frictionless N = {N}, seed {seed}: {ending(ps)} at phi = {ps.phi:.6f} after {steps} FIRE "
              f"steps, in {len(turn.stages)} stages with the same bits on 1 and {threads} threads; "
              f"CPU time stolen by the hypervisor (/proc/stat): {turn.stolen[1]:.1f} s on 1 "
              f"thread, {turn.stolen[threads]:.1f} s on {threads}\n",
