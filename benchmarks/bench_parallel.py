@@ -15,22 +15,27 @@ slows both sides alike, which two whole jams one after the other do not.  The sp
 the time on 1 thread over the time on T threads, both with the parallel engine.
 ``--interleaved`` runs only the frictionless jam that way and prints its speed-up by stage
 of phi, with the CPU time stolen by the hypervisor on each side where the kernel reports it
-(/proc/stat).
+(/proc/stat).  ``--ceiling`` sets the engine's speed-up beside what T threads that share
+nothing get on this machine at the same moment (``ceiling_table``).
 Usage:
     python benchmarks/bench_parallel.py [--sizes 512,1024,2048,4096,16384] [--threads 2]
     python benchmarks/bench_parallel.py --quick      # sizes 512, 2048; jams at N = 512, 256
     python benchmarks/bench_parallel.py --interleaved [--jam-n 4096]
+    python benchmarks/bench_parallel.py --ceiling [--jam-n 4096] [--trials 20]
+    python benchmarks/bench_parallel.py --ceiling --rough [--rough-n 1024]
 """
 import argparse
 import copy
 import math
 import os
+import threading
 import time
 
 import numba
 import numpy as np
 
 import roughjam as rj
+from roughjam.fire import FireState, fire_loop
 from roughjam.protocol import JamParams, jam, random_start
 from roughjam.protocol_loop import JAMMED, RUNNING, START, ProtocolState, compress
 
@@ -185,6 +190,95 @@ def interleaved_table(N, seed, threads, edges=(0.5, 0.7, 0.8)) -> str:
     return "\n".join(lines)
 
 
+@numba.njit(nogil=True)
+def _free_fire(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c):
+    """The serial engine's ``fire_loop``, without the GIL (for Python threads)."""
+    return fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, None)
+
+
+def _free_run(system: rj.System, surface, params: rj.FireParams) -> int:
+    """``params.max_iter`` steps of the serial engine on ``system`` (tol 1e-300) through
+    ``_free_fire``, as ``Fire.minimise`` runs them; returns the steps."""
+    fire = rj.Fire(params)
+    system.prepare(surface)
+    c = fire.constants(surface, system, 0.0)
+    state = FireState(min(params.dt_start, c.dt_max), params.alpha_start, 0.0, 0.0,
+                      float(system.plist.count), 0.0, 0.0, system.plist.scale)
+    u, arc = (None, None) if surface.smooth else (system.u, system.arc)
+    status, state = _free_fire(system.pos, u, arc, system.radii, system.inv_rad, system.L,
+                               surface.params, system.neighbours(), system.vel, system.force,
+                               state, c)
+    return int(state.iterations)
+
+
+def ceiling_table(N, threads, trials, name="frictionless", phi=0.84) -> str:
+    """The parallel engine's speed-up beside the machine's, trial by trial (markdown).
+
+    Each trial times, in an order that turns by one from trial to trial: 2e6 / N (at least
+    500) FIRE steps of the parallel engine on the surface ``JAMS[name]`` from an N-disk
+    state at ``phi`` (relaxed as frictionless disks) on 1 thread and on T; and the same
+    steps of the serial engine on T states of N / T disks, one after the other on one thread
+    and at once on T Python threads (``_free_fire`` releases the GIL), which share nothing
+    but the machine.  The last ratio is about the most T threads
+    could give this work at that moment; the engine's over it is its efficiency.  Prints
+    both per trial, their medians and the ratios of all trials' times."""
+    def state(n, seed):
+        c = random_start(JamParams(N=n, phi_start=phi), seed)
+        return rj.minimise(c, rj.smooth_disks(), fire=rj.FireParams(max_iter=20000))[1]
+    surface, steps = JAMS[name], max(500, 2_000_000 // N)
+    big, parts = state(N, 0), [state(N // threads, 1 + k) for k in range(threads)]
+    free = rj.FireParams(tol=1e-300, max_iter=steps)
+    team = rj.Fire(rj.FireParams(tol=1e-300, max_iter=steps, parallel_from=2))
+
+    def engine(T):
+        numba.set_num_threads(T)
+        system = rj.System(big, surface, free.skin)
+        t = time.perf_counter()
+        assert team.minimise(system, surface, confirm=False).fire_steps == steps
+        return time.perf_counter() - t
+
+    def apart(at_once):
+        systems = [rj.System(c, surface, free.skin) for c in parts]
+        t = time.perf_counter()
+        if at_once:
+            runs = [threading.Thread(target=_free_run, args=(s, surface, free))
+                    for s in systems]
+            for r in runs:
+                r.start()
+            for r in runs:
+                r.join()
+        else:
+            for s in systems:
+                _free_run(s, surface, free)
+        return time.perf_counter() - t
+
+    runs = [lambda: engine(1), lambda: engine(threads), lambda: apart(False),
+            lambda: apart(True)]
+    for run in runs:                                                     # compile
+        run()
+    rows = []
+    for k in range(trials):
+        times = {}
+        for i in range(len(runs)):
+            j = (i + k) % len(runs)
+            times[j] = runs[j]()
+        rows.append([times[j] for j in range(len(runs))])
+    t = np.array(rows)
+    gain, ceiling = t[:, 0] / t[:, 1], t[:, 2] / t[:, 3]
+    total = t.sum(axis=0)
+    lines = [f"{name}, phi = {phi:g}, {steps} FIRE steps a run; the engine on N = {N}, "
+             f"{threads} serial runs of N = {N // threads} apart\n",
+             f"| trial | engine, 1 / {threads} threads | apart, one after the other / at once "
+             f"| engine / apart |", "|---|---|---|---|"]
+    lines += [f"| {k} | {g:.2f} | {c:.2f} | {g / c:.2f} |"
+              for k, (g, c) in enumerate(zip(gain, ceiling))]
+    lines.append(f"| median | {np.median(gain):.2f} | {np.median(ceiling):.2f} | "
+                 f"**{np.median(gain / ceiling):.2f}** |")
+    g, c = total[0] / total[1], total[2] / total[3]
+    lines.append(f"| all trials' time | {g:.2f} | {c:.2f} | **{g / c:.2f}** |")
+    return "\n".join(lines)
+
+
 def report(sizes, threads=2, trials=5, jam_n=4096, rough_n=1024, seed=0) -> str:
     """The iteration table and the jam table, compiled outside the timings (markdown)."""
     for kw, k in engines(threads).values():
@@ -209,6 +303,11 @@ def main():
     ap.add_argument("--quick", action="store_true", help="sizes 512, 2048; jams at N = 512, 256")
     ap.add_argument("--interleaved", action="store_true",
                     help="only the frictionless jam at --jam-n, 1 and T threads batch by batch")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="only the engine's speed-up at --jam-n beside the machine's, "
+                         "--trials times")
+    ap.add_argument("--rough", action="store_true",
+                    help="with --ceiling: the rough jam's surface, at --rough-n")
     a = ap.parse_args()
     if a.quick:
         a.sizes, a.trials, a.jam_n, a.rough_n = "512,2048", 3, 512, 256
@@ -217,6 +316,11 @@ def main():
     if a.interleaved:
         one_jam(JAMS["frictionless"], 64, 0, dict(parallel_from=2), a.threads)   # compile
         print(interleaved_table(a.jam_n, a.seed, a.threads))
+        return
+    if a.ceiling:
+        name = "rough n=1e4 mu=1 eps=0.01" if a.rough else "frictionless"
+        print(ceiling_table(a.rough_n if a.rough else a.jam_n, a.threads, a.trials, name,
+                            0.88 if a.rough else 0.84))   # rough disks unjam at 0.84
         return
     print(report([int(s) for s in a.sizes.split(",")], a.threads, a.trials, a.jam_n, a.rough_n,
                  a.seed))
