@@ -211,7 +211,7 @@ def _free_run(system: rj.System, surface, params: rj.FireParams) -> int:
     return int(state.iterations)
 
 
-def ceiling_table(N, threads, trials, name="frictionless", phi=0.84) -> str:
+def ceiling_table(N, threads, trials, name="frictionless", phi=0.84, rows=True) -> str:
     """The parallel engine's speed-up beside the machine's, trial by trial (markdown).
 
     Each trial times, in an order that turns by one from trial to trial: 2e6 / N (at least
@@ -221,7 +221,8 @@ def ceiling_table(N, threads, trials, name="frictionless", phi=0.84) -> str:
     and at once on T Python threads (``_free_fire`` releases the GIL), which share nothing
     but the machine.  The last ratio is about the most T threads
     could give this work at that moment; the engine's over it is its efficiency.  Prints
-    both per trial, their medians and the ratios of all trials' times."""
+    both per trial (or, with ``rows`` False, their quartiles), their medians and the ratios
+    of all trials' times."""
     def state(n, seed):
         c = random_start(JamParams(N=n, phi_start=phi), seed)
         return rj.minimise(c, rj.smooth_disks(), fire=rj.FireParams(max_iter=20000))[1]
@@ -256,22 +257,26 @@ def ceiling_table(N, threads, trials, name="frictionless", phi=0.84) -> str:
             lambda: apart(True)]
     for run in runs:                                                     # compile
         run()
-    rows = []
+    samples = []
     for k in range(trials):
         times = {}
         for i in range(len(runs)):
             j = (i + k) % len(runs)
             times[j] = runs[j]()
-        rows.append([times[j] for j in range(len(runs))])
-    t = np.array(rows)
+        samples.append([times[j] for j in range(len(runs))])
+    t = np.array(samples)
     gain, ceiling = t[:, 0] / t[:, 1], t[:, 2] / t[:, 3]
     total = t.sum(axis=0)
     lines = [f"{name}, phi = {phi:g}, {steps} FIRE steps a run; the engine on N = {N}, "
              f"{threads} serial runs of N = {N // threads} apart\n",
              f"| trial | engine, 1 / {threads} threads | apart, one after the other / at once "
              f"| engine / apart |", "|---|---|---|---|"]
-    lines += [f"| {k} | {g:.2f} | {c:.2f} | {g / c:.2f} |"
-              for k, (g, c) in enumerate(zip(gain, ceiling))]
+    if rows:
+        lines += [f"| {k} | {g:.2f} | {c:.2f} | {g / c:.2f} |"
+                  for k, (g, c) in enumerate(zip(gain, ceiling))]
+    else:
+        q = [np.percentile(x, (25, 75)) for x in (gain, ceiling, gain / ceiling)]
+        lines.append("| 25-75 % | " + " | ".join(f"{a:.2f}-{b:.2f}" for a, b in q) + " |")
     lines.append(f"| median | {np.median(gain):.2f} | {np.median(ceiling):.2f} | "
                  f"**{np.median(gain / ceiling):.2f}** |")
     g, c = total[0] / total[1], total[2] / total[3]
@@ -280,7 +285,8 @@ def ceiling_table(N, threads, trials, name="frictionless", phi=0.84) -> str:
 
 
 def report(sizes, threads=2, trials=5, jam_n=4096, rough_n=1024, seed=0) -> str:
-    """The iteration table and the jam table, compiled outside the timings (markdown)."""
+    """The iteration table, the jam table and the ceiling table, compiled outside the
+    timings (markdown)."""
     for kw, k in engines(threads).values():
         one_jam(rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), 64, 0, kw, k)
     return (f"numba {numba.__version__}, threading layer {numba.threading_layer()}, "
@@ -289,7 +295,10 @@ def report(sizes, threads=2, trials=5, jam_n=4096, rough_n=1024, seed=0) -> str:
             + iteration_table(sizes, threads, trials) + f"\n\nWhole jams, seed {seed}\n\n"
             + jam_table({"frictionless": (JAMS["frictionless"], jam_n),
                          "rough n=1e4 mu=1 eps=0.01": (JAMS["rough n=1e4 mu=1 eps=0.01"], rough_n)},
-                        threads, seed))
+                        threads, seed)
+            + "\n\nAgainst threads that share nothing (`--ceiling`, 100 trials; medians, "
+              "and the ratios of all trials' times)\n\n"
+            + ceiling_table(jam_n, threads, 100, rows=False))
 
 
 def main():

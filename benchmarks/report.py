@@ -91,7 +91,8 @@ the steps run compiled (docs/protocol.md); the profile below splits the iteratio
 "serial" is the serial engine, "parallel xT" the parallel one on T threads; the jams are a
 frictionless one at N = 4096 and a rough one (n = 10^4, mu = 1, eps = 0.01) at N = 1024, the
 parallel engine's on 1 and T threads in turn, batch by batch of the same jam
-(`bench_parallel.InTurn`).
+(`bench_parallel.InTurn`); the last table sets the engine's speed-up beside that of serial
+minimisations on T threads that share nothing, timed in turn with it (`--ceiling`).
 
 {parallel}
 
