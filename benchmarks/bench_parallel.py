@@ -219,10 +219,9 @@ def ceiling_table(N, threads, trials, name="frictionless", phi=0.84, rows=True) 
     state at ``phi`` (relaxed as frictionless disks) on 1 thread and on T; and the same
     steps of the serial engine on T states of N / T disks, one after the other on one thread
     and at once on T Python threads (``_free_fire`` releases the GIL), which share nothing
-    but the machine.  The last ratio is about the most T threads
-    could give this work at that moment; the engine's over it is its efficiency.  Prints
-    both per trial (or, with ``rows`` False, their quartiles), their medians and the ratios
-    of all trials' times."""
+    but the machine.  The last ratio is about the most T threads could give this work at that
+    moment; the engine's over it is its efficiency.  Prints both per trial (or, with ``rows``
+    False, their quartiles), their medians and the ratios of all trials' times."""
     def state(n, seed):
         c = random_start(JamParams(N=n, phi_start=phi), seed)
         return rj.minimise(c, rj.smooth_disks(), fire=rj.FireParams(max_iter=20000))[1]
@@ -239,19 +238,20 @@ def ceiling_table(N, threads, trials, name="frictionless", phi=0.84, rows=True) 
         return time.perf_counter() - t
 
     def apart(at_once):
-        systems = [rj.System(c, surface, free.skin) for c in parts]
+        systems, done = [rj.System(c, surface, free.skin) for c in parts], []
         t = time.perf_counter()
         if at_once:
-            runs = [threading.Thread(target=_free_run, args=(s, surface, free))
+            runs = [threading.Thread(target=lambda s=s: done.append(_free_run(s, surface, free)))
                     for s in systems]
             for r in runs:
                 r.start()
             for r in runs:
                 r.join()
         else:
-            for s in systems:
-                _free_run(s, surface, free)
-        return time.perf_counter() - t
+            done = [_free_run(s, surface, free) for s in systems]
+        t = time.perf_counter() - t
+        assert done == [steps] * len(systems)
+        return t
 
     runs = [lambda: engine(1), lambda: engine(threads), lambda: apart(False),
             lambda: apart(True)]
