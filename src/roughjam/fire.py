@@ -63,7 +63,8 @@ class FireParams:
         parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``), on
             numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  On two vCPUs
             it made a frictionless N = 4096 jam 1.46-1.57 times faster than on one thread
-            (six runs, timed in turn batch by batch), and on one thread it costs
+            (six runs, timed in turn batch by batch; two threads that share nothing
+            gained 1.44-1.58 there), and on one thread it costs
             1.1-1.4 times the serial engine (docs/performance.md).  Its results are the
             same on any number of threads, and differ from the serial engine's by rounding.
     """
