@@ -186,6 +186,57 @@ def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
     assert len(table) == len(list((out / "packings").glob("*.h5"))) >= 1
 
 
+def _interrupt_a_call_not_yet_started(caplog) -> list:
+    """Ctrl-C while ``distributed.utils.sync`` waits on a call that its event loop, busy,
+    has not started: the records the loop's "tornado.application" logger lets through."""
+    import asyncio
+    import logging
+    import threading
+
+    from distributed.utils import sync
+    from tornado.ioloop import IOLoop
+
+    ready, held = threading.Event(), {}
+
+    def run():
+        asyncio.set_event_loop(asyncio.new_event_loop())
+        held["loop"] = IOLoop.current()
+        ready.set()
+        held["loop"].start()
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    ready.wait()
+    loop = held["loop"]
+    caplog.clear()
+    with caplog.at_level(logging.ERROR, logger="tornado.application"):
+        loop.add_callback(time.sleep, 0.5)                   # the loop is busy
+        threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+        with pytest.raises(KeyboardInterrupt):
+            sync(loop, asyncio.sleep, 0.01)
+        done = threading.Event()
+        loop.add_callback(done.set)                          # after the scheduled cancel
+        done.wait(10)
+    loop.add_callback(loop.stop)
+    thread.join(10)
+    return [r for r in caplog.records if r.name == "tornado.application"]
+
+
+def test_ctrl_c_while_dask_waits_logs_nothing(caplog):
+    """The one line of a sweep's Ctrl-C stays one line when the interrupt lands before
+    the call distributed waits on has started (its cancel then fails and the event loop
+    logs a traceback; seen in tests/test_faults.py's Ctrl-C test)."""
+    from roughjam.sweep import quiet_after_interrupt
+
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        pytest.skip("SIGINT does not have Python's default handler here")
+    if not _interrupt_a_call_not_yet_started(caplog):
+        pytest.skip("this distributed cancels a call that has not started without an error")
+    with quiet_after_interrupt():
+        assert _interrupt_a_call_not_yet_started(caplog) == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 def test_a_store_made_with_another_protocol_is_refused(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=1, N=16))

@@ -40,6 +40,7 @@ import logging
 import math
 import os
 import signal
+import threading
 import tomllib
 from collections import namedtuple
 from dataclasses import dataclass, fields
@@ -559,6 +560,43 @@ def _connect(scheduler: str | None, workers: int | None, timeout: float):
     return Client(cluster), cluster
 
 
+@contextlib.contextmanager
+def quiet_after_interrupt():
+    """Ctrl-C raises KeyboardInterrupt as usual; from then on, until the block exits,
+    the records of the event loop's failed callbacks ("tornado.application") are dropped.
+
+    A Ctrl-C that lands while ``distributed`` waits on a call it has not yet started makes
+    the cancel it schedules fail (distributed 2026.11's ``utils.sync``), and the event loop
+    logs that failure with a traceback: shutdown noise, like what ``_close`` silences.  The
+    flag is set in the signal handler, before the interrupt reaches ``distributed``, so the
+    filter is in place before the cancel runs.  Only in the main thread and only where
+    SIGINT has Python's default handler (another handler, or an ignored SIGINT, is left
+    alone).
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    interrupted = False
+
+    def on_sigint(signum, frame):
+        nonlocal interrupted
+        interrupted = True
+        signal.default_int_handler(signum, frame)
+
+    def keep(record) -> bool:
+        return not interrupted
+
+    log = logging.getLogger("tornado.application")
+    log.addFilter(keep)
+    signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        log.removeFilter(keep)
+
+
 def _close(client, cluster, futures) -> None:
     """Cancel what is left and shut down; what Dask logs meanwhile (keys it can no
     longer gather after Ctrl-C) is noise."""
@@ -614,7 +652,7 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
     """
     from dask.distributed import as_completed
 
-    with store_lock(sweep.output):
+    with store_lock(sweep.output), quiet_after_interrupt():
         sweep.check_store()
         todo = sweep.pending()
         first = next(todo, None)
