@@ -210,8 +210,8 @@ def _interrupt_a_call_not_yet_started(caplog) -> list:
     loop = held["loop"]
     caplog.clear()
     with caplog.at_level(logging.ERROR, logger="tornado.application"):
-        loop.add_callback(time.sleep, 0.5)                   # the loop is busy
-        threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+        loop.add_callback(time.sleep, 2.0)          # the loop is busy: sync's call waits
+        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
         with pytest.raises(KeyboardInterrupt):
             sync(loop, asyncio.sleep, 0.01)
         done = threading.Event()
