@@ -228,13 +228,16 @@ def test_ctrl_c_while_dask_waits_logs_nothing(caplog):
     logs a traceback; seen in tests/test_faults.py's Ctrl-C test)."""
     from roughjam.sweep import quiet_after_interrupt
 
-    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        pytest.skip("SIGINT does not have Python's default handler here")
-    if not _interrupt_a_call_not_yet_started(caplog):
-        pytest.skip("this distributed cancels a call that has not started without an error")
-    with quiet_after_interrupt():
-        assert _interrupt_a_call_not_yet_started(caplog) == []
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # as in a terminal, also when the tests run in the background (SIGINT ignored)
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        if not _interrupt_a_call_not_yet_started(caplog):
+            pytest.skip("this distributed cancels a call that has not started without an error")
+        with quiet_after_interrupt():
+            assert _interrupt_a_call_not_yet_started(caplog) == []
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, inherited)
 
 
 def test_a_store_made_with_another_protocol_is_refused(tmp_path):
