@@ -568,8 +568,8 @@ def quiet_after_interrupt():
     A Ctrl-C that lands while ``distributed`` waits on a call it has not yet started makes
     the cancel it schedules fail (distributed 2026.11's ``utils.sync``), and the event loop
     logs that failure with a traceback: shutdown noise, like what ``_close`` silences.  The
-    flag is set in the signal handler, before the interrupt reaches ``distributed``, so the
-    filter is in place before the cancel runs.  Only in the main thread and only where
+    signal handler marks the interrupt before ``distributed`` sees it and schedules the
+    cancel, so the filter already drops its record.  Only in the main thread and only where
     SIGINT has Python's default handler (another handler, or an ignored SIGINT, is left
     alone).
     """
