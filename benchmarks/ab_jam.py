@@ -41,7 +41,7 @@ def worker(cases) -> None:
     table = surfaces(rj)
     for name in cases:                                  # compile or load the kernels
         rj.jam(table[name], rj.JamParams(N=16), 0)
-    print("ready", flush=True)
+    print("ready", rj.__file__, flush=True)
     for line in sys.stdin:
         name, seed, N = line.split()
         p = rj.jam(table[name], rj.JamParams(N=int(N)), int(seed))
@@ -54,17 +54,25 @@ class Side:
     """One checkout's worker process."""
 
     def __init__(self, root: Path, cases):
+        self.root = root
         env = dict(os.environ, PYTHONPATH=str(root / "src"))
         self.proc = subprocess.Popen([sys.executable, str(HERE), "--worker", "--cases",
                                       ",".join(cases)], env=env, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
-        if self.proc.stdout.readline().strip() != "ready":
+        word, _, module = self.proc.stdout.readline().strip().partition(" ")
+        if word != "ready":
             raise SystemExit(f"the worker of {root} did not start")
+        if not Path(module).resolve().is_relative_to(root / "src"):
+            self.close()
+            raise SystemExit(f"{root} is not a checkout of roughjam: its worker imported {module}")
 
     def jam(self, name, seed, N) -> dict:
         self.proc.stdin.write(f"{name} {seed} {N}\n")
         self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
+        reply = self.proc.stdout.readline()
+        if not reply:
+            raise SystemExit(f"the worker of {self.root} stopped at {name} seed {seed}")
+        return json.loads(reply)
 
     def close(self):
         self.proc.stdin.close()
