@@ -1,14 +1,15 @@
 """Whole jams of this checkout against another one, taking turns in one run.
 
 Where ``ab_engine.py`` compares the cost of an iteration, this compares what a user waits
-for: one N = 128 jam per case and seed (``bench_jam.CASES``), run by the baseline checkout
-and by this one, one after the other, in turn-about order (seed by seed, the side that
-goes first alternates), so that the machine's drift slows both sides alike.  Each side is
-one long-lived process with its own ``src`` first on the path, warmed up by a small jam of
-every case before anything is timed (numba compiles or loads its cache there, not in the
-timings).  A jam's time is ``Packing.wall_time``, the best of ``--rounds``; the table gives
-both times, their ratio, and whether the two checkouts reached the same packing (the same
-FIRE iterations and phi_J), so that a ratio of identical packings is a ratio of speed alone.
+for: one N = 128 jam per case and seed (smooth, eps0.25, eps0.1 or eps0.01, as in
+``bench_jam.CASES``), run by the baseline checkout and by this one, one after the other,
+in turn-about order (seed by seed, the side that goes first alternates), so that the
+machine's drift slows both sides alike.  Each side is one long-lived process with its own
+``src`` first on the path, warmed up by a small jam of every case before anything is timed
+(numba compiles or loads its cache there, not in the timings).  A jam's time is
+``Packing.wall_time``, the best of ``--rounds``; the table gives both times, their ratio,
+and whether the two checkouts reached the same packing (the same FIRE iterations and
+phi_J), so that a ratio of identical packings is a ratio of speed alone.
 Only the public API that both checkouts share is used (``rj.jam``, ``rj.JamParams``, the
 surfaces).
 
@@ -28,7 +29,7 @@ HERE = Path(__file__).resolve()
 
 
 def surfaces(rj) -> dict:
-    """The cases of ``bench_jam.CASES``, built from the checkout under test."""
+    """The FIRE cases of ``bench_jam.CASES`` but mu4-eps0.25, from the checkout under test."""
     return {"smooth": rj.smooth_disks(),
             "eps0.25": rj.TriangleSurface(n=10000, mu=1.0, eps=0.25),
             "eps0.1": rj.TriangleSurface(n=10000, mu=1.0, eps=0.1),
