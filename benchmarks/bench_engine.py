@@ -1,6 +1,7 @@
 """Cost of one force evaluation and one FIRE iteration against N (prints a table).
 
-State: random bidisperse disks relaxed as frictionless disks at phi = 0.84.
+State: random bidisperse disks relaxed as frictionless disks at phi = 0.84.  The serial
+engine at every N (``FireParams(parallel_from=0)``; ``bench_parallel.py`` times the parallel one).
 Usage: python benchmarks/bench_engine.py [N ...]
 """
 import sys
@@ -48,7 +49,7 @@ def per_eval(ws, s):
 def per_iteration(config, s):
     """Seconds per FIRE step (the same deterministic run, repeated; best of ``TRIALS``)."""
     iters = max(100, 1_000_000 // config.N)
-    params = rj.FireParams(tol=1e-300, max_iter=iters)
+    params = rj.FireParams(tol=1e-300, max_iter=iters, parallel_from=0)   # the serial engine
     fire = rj.Fire(params)
     steps = fire.minimise(rj.System(config, s, params.skin), s).fire_steps  # compile; may end at V = 0
     systems = iter([rj.System(config, s, params.skin) for _ in range(TRIALS)])

@@ -264,12 +264,14 @@ def test_harmonic_disk_loops_with_and_without_the_contact_branch_agree_bit_for_b
     apart = np.hypot(d[:, 0], d[:, 1]) >= plist.table[R_SUM, :plist.count]
     assert 0.2 < apart.mean() < 0.8          # both kinds of pairs are in the list
     out = []
-    for skip_apart in (True, False):
-        force = np.full((c.N, 3), 7.0)
-        V = kernels.smooth_pairs(pos, c.box_length, plist.pairs, plist.table, plist.count, force,
-                                 skip_apart)
-        out.append((V, force))
-    (V0, F0), (V1, F1) = out
-    assert V0 == V1 and np.array_equal(F0, F1)
+    for size in (None, kernels.PAIR_BLOCK):           # V summed in pair order, by blocks
+        for skip_apart in (True, False):
+            force = np.full((c.N, 3), 7.0)
+            V = kernels.smooth_pairs(pos, c.box_length, plist.pairs, plist.table, plist.count,
+                                     force, skip_apart, size)
+            out.append((V, force))
+    (V0, F0), (V1, F1), (V2, F2), (V3, F3) = out
+    assert V0 == V1 and V2 == V3 and V0 == pytest.approx(V2, rel=1e-14)
+    assert all(np.array_equal(F0, F) for F in (F1, F2, F3))
     V, F = harmonic_disks(c)
     assert V1 == pytest.approx(V, rel=1e-13) and np.allclose(F1[:, :2], F, atol=1e-13)

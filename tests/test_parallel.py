@@ -40,16 +40,23 @@ def serial_and_parallel(surface, skin, move):
         kernels.gather_forces(p.table, *index, forces[1], arc, *kernels.block(b, s.N,
                                                                                kernels.PARTICLE_BLOCK))
     assert p.count > 2 * kernels.PAIR_BLOCK and s.N > 2 * kernels.PARTICLE_BLOCK
-    return (V, forces[0]), (V_par, forces[1]), p.table[SERIES_OK, :p.count]
+    force_blocks = np.zeros_like(s.force)                # a team of one: serial, V by blocks
+    V_blocks = kernels.energy_forces(s.pos, arc, s.L, p.pairs, p.table, p.count, surface.params,
+                                     force_blocks, kernels.PAIR_BLOCK)
+    return ((V, forces[0]), (V_par, forces[1]), (V_blocks, force_blocks),
+            p.table[SERIES_OK, :p.count])
 
 
 @pytest.mark.parametrize("surface", SURFACES, ids=lambda s: s.name)
 def test_parallel_forces_are_the_serial_ones_bit_for_bit(surface):
-    """Each particle's force is summed in the serial scatter's order; V in blocks."""
+    """Each particle's force is summed in the serial scatter's order; V in blocks, which
+    the serial kernels sum alike when asked (``by_blocks``, a team of one)."""
     for skin, move in ((0.05, 0.0), (0.5, 0.1)):
-        (V, force), (V_par, force_par), series_ok = serial_and_parallel(surface, skin, move)
-        assert np.array_equal(force, force_par)
+        (V, force), (V_par, force_par), (V_blocks, force_blocks), series_ok = \
+            serial_and_parallel(surface, skin, move)
+        assert np.array_equal(force, force_par) and np.array_equal(force, force_blocks)
         assert V_par == pytest.approx(V, rel=1e-12) and V > 0
+        assert V_blocks == V_par
         if move and not surface.smooth:
             assert (series_ok == 0).any(), "some pairs must take the atan2 path"
 
@@ -126,7 +133,7 @@ def test_the_engine_follows_the_threshold():
     assert rj.Fire(rj.FireParams(parallel_from=64)).blocks(system) is not None
     assert rj.Fire(rj.FireParams(parallel_from=65)).blocks(system) is None
     assert rj.Fire(rj.FireParams(parallel_from=0)).blocks(system) is None
-    assert rj.FireParams().parallel_from == 0             # opt-in until measured
+    assert rj.FireParams().parallel_from == 4096          # where two threads pay (measured)
 
 
 def test_coincident_particles_are_named_on_the_parallel_engine():

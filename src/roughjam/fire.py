@@ -20,7 +20,7 @@ import numba as nb
 import numpy as np
 
 from . import checks, kernels, team
-from .kernels import PARTICLE_BLOCK, block, n_blocks
+from .kernels import PAIR_BLOCK, PARTICLE_BLOCK, block, n_blocks
 from .neighbours import (PairIndex, build_pairs, displacement_limit, index_pairs,
                          max_displacement2)
 from .result import (BELOW_FLOOR, CONVERGED, LIST_FULL, MAX_ITER, NOT_FINITE, MinimiseResult,
@@ -60,13 +60,13 @@ class FireParams:
         skin: Verlet skin as a fraction of the smallest radius.
         h_ref: the overlap at which the profile's curvature enters the time step.
         inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).
-        parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``), on
-            numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  On two vCPUs
-            it made a frictionless N = 4096 jam 1.46-1.57 times faster than on one thread
-            (six runs, timed in turn batch by batch; two threads that share nothing
-            gained 1.44-1.58 there), and on one thread it costs
-            1.1-1.4 times the serial engine (docs/performance.md).  Its results are the
-            same on any number of threads, and differ from the serial engine's by rounding.
+        parallel_from: from this N on (4096 by default; 0: never), FIRE runs its
+            parallel engine (``Blocks``) on numba's threads (NUMBA_NUM_THREADS).  Its
+            results are the same on any number of threads, and differ from the serial
+            engine's by rounding; on one thread (as in a sweep) it runs the serial
+            kernels with its block sums, at the serial engine's cost.  On two vCPUs two
+            threads made a frictionless N = 4096 jam 1.38 times faster than one, and an
+            N = 2048 one 1.26 times (timed in turn batch by batch; docs/performance.md).
     """
 
     tol: float = 1e-25
@@ -82,7 +82,7 @@ class FireParams:
     skin: float = 0.05
     h_ref: float = 4e-5
     inertia: float = 1.0
-    parallel_from: int = 0
+    parallel_from: int = 4096
 
     CHECKS: ClassVar[dict] = {
         "tol": checks.number(lo=0.0, lo_open=True), "max_iter": checks.integer(lo=1),
@@ -158,18 +158,32 @@ def _sums(force, vel, inv_inertia, u, lo, hi):
 
 
 @nb.njit(cache=True, inline="always")
+def _add_sums(a, s):
+    """The sums ``a`` of earlier blocks (``_sums``) with those of the next block ``s``."""
+    return (max(a[0], s[0]), a[1] + s[1], a[2] + s[2], a[3] + s[3], a[4] + s[4],
+            a[5] + s[5], a[6] + s[6])
+
+
+@nb.njit(cache=True, inline="always")
 def _block_sums(sums, n):
     """The rows 0 to n - 1 of ``sums`` (blocks' ``_sums``) combined in block order."""
-    res, ff, P, vv, av, aa, vs2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    a = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for b in range(n):
-        res = max(res, sums[b, 0])
-        ff += sums[b, 1]
-        P += sums[b, 2]
-        vv += sums[b, 3]
-        av += sums[b, 4]
-        aa += sums[b, 5]
-        vs2 += sums[b, 6]
-    return res, ff, P, vv, av, aa, vs2
+        a = _add_sums(a, (sums[b, 0], sums[b, 1], sums[b, 2], sums[b, 3], sums[b, 4],
+                          sums[b, 5], sums[b, 6]))
+    return a
+
+
+@nb.njit(cache=True, inline="always")
+def _sums_by_blocks(force, vel, inv_inertia, u):
+    """``_sums`` of every particle block, combined in block order as the team does, in
+    one pass over the particles."""
+    N = force.shape[0]
+    a = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for b in range(n_blocks(N, PARTICLE_BLOCK)):
+        lo, hi = block(b, N, PARTICLE_BLOCK)
+        a = _add_sums(a, _sums(force, vel, inv_inertia, u, lo, hi))
+    return a
 
 
 @nb.njit(cache=True, inline="always")
@@ -184,10 +198,15 @@ def _evaluate(t, T, pos, u, arc, L, params, pairs, table, npairs, vel, force, in
     or with ``par`` (``Blocks``) by member t of the parallel engine's team of T: its share
     of the pair blocks (``kernels.pair_block``), a barrier, its share of the particle
     blocks (``kernels.gather_forces``, then ``_sums``), a barrier, and every block's
-    result added in block order, the same in every member."""
+    result added in block order, the same in every member.  A team of one takes the
+    serial kernels with the sums in the team's blocks: the same bits (the forces are the
+    serial ones anyway), at the serial engine's cost."""
     if par is None:
         V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force)
         return V, _residual_power(force, vel, inv_inertia, u)
+    if T == 1:
+        V = kernels.energy_forces(pos, arc, L, pairs, table, npairs, params, force, PAIR_BLOCK)
+        return V, _with_kinetic(_sums_by_blocks(force, vel, inv_inertia, u), inv_inertia)
     n_pair_blocks = n_blocks(npairs, kernels.PAIR_BLOCK)
     lo, hi = _share(n_pair_blocks, t, T)
     for b in range(lo, hi):
@@ -212,8 +231,9 @@ def _evaluate(t, T, pos, u, arc, L, params, pairs, table, npairs, vel, force, in
 
 @nb.njit(cache=True, inline="always")
 def _index(pairs, npairs, par):
-    """Fill the parallel engine's ``PairIndex`` after a build (nothing for the serial one)."""
-    if par is not None:
+    """Fill the parallel engine's ``PairIndex`` after a build (nothing for the serial
+    engine, nor for a team of one thread, which scatters the forces as the serial one)."""
+    if par is not None and par.threads > 1:
         start, entry, sign = par.index
         index_pairs(pairs, npairs, start, entry, sign)
 
@@ -357,10 +377,11 @@ def fire_loop(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, p
     ``Blocks`` the parallel one: a team of ``par.threads`` members, one per thread, in one
     parallel loop for the whole call (``_team_fire``), which share the passes over the
     pairs and the particles by fixed blocks, meet at barriers between them and take every
-    sum in block order, so that the result has the same bits on any number of threads.
-    Returns (status code, FireState).
+    sum in block order, so that the result has the same bits on any number of threads;
+    with ``par.threads`` 1 it runs on this thread, with the serial kernels and the sums in
+    the team's blocks (``_evaluate``).  Returns (status code, FireState).
     """
-    if par is None:
+    if par is None or par.threads == 1:
         return _fire(0, 1, pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par)
     return _team_fire(pos, u, arc, rad, inv_rad, L, params, nbr, vel, force, state, c, par)
 

@@ -128,6 +128,28 @@ def asin_series(x):
     return x * ((C0 + z * C1) + z2 * ((C2 + z * C3) + z2 * C4))
 
 
+PAIR_BLOCK = 256         # pairs per task of the parallel pair loop and per partial energy
+PARTICLE_BLOCK = 256     # particles per task of the parallel loops over particles
+
+
+@nb.njit(cache=True, inline="always")
+def n_blocks(n, size):
+    """The number of blocks of ``size`` items that cover n items."""
+    return (n + size - 1) // size
+
+
+@nb.njit(cache=True, inline="always")
+def block(b, n, size):
+    """(lo, hi): block b of n items in blocks of ``size`` holds items lo to hi - 1.
+
+    Unsigned, so that the loops over a block index without numba's wrap-around of
+    negative indices, a compare and a select per access (``_evaluate_pairs`` ran 4 times
+    slower with signed bounds).
+    """
+    lo = b * size
+    return np.uint64(lo), np.uint64(min(lo + size, n))
+
+
 BRANCH_FREE_PAIRS = 12_000     # from this many pairs on, the harmonic-disk loop is branch-free
 
 
@@ -143,15 +165,15 @@ def _smooth_pair(i, j, dx, dy, r, h, force):
 
 
 @nb.njit(cache=True)
-def energy_forces_smooth(pos, L, pairs, table, npairs, force):
+def energy_forces_smooth(pos, L, pairs, table, npairs, force, size):
     """Harmonic disks (mu = 0): V = sum (r - R_i - R_j)^2 / 2 over overlaps; fills ``force``.
 
     ``smooth_pairs``, skipping the pairs apart below ``BRANCH_FREE_PAIRS`` pairs."""
-    return smooth_pairs(pos, L, pairs, table, npairs, force, npairs < BRANCH_FREE_PAIRS)
+    return smooth_pairs(pos, L, pairs, table, npairs, force, npairs < BRANCH_FREE_PAIRS, size)
 
 
 @nb.njit(cache=True, inline="always")
-def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
+def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart, size):
     """``energy_forces_smooth`` by one of two loops that give the same bits.
 
     With ``skip_apart`` a pair with r^2 >= R^2 is skipped; without, every pair is
@@ -160,14 +182,29 @@ def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
     (32 bytes a pair) no longer fits a core's L2 cache each misprediction also stalls
     the loads of the next pairs, so the branch-free loop pays off only for long lists
     (from ``BRANCH_FREE_PAIRS`` on; the measurements are in docs/minimisers.md).
+    V is summed in pair order, or with ``size`` an int by blocks of ``size`` pairs
+    (``by_blocks``).
     """
     for i in range(force.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
         force[i, 2] = 0.0
+    if size is None:
+        return _smooth_range(pos, L, pairs, table, 0, npairs, force, skip_apart)
+    V = 0.0
+    for b in range(n_blocks(npairs, size)):
+        lo, hi = block(b, npairs, size)
+        V += _smooth_range(pos, L, pairs, table, lo, hi, force, skip_apart)
+    return V
+
+
+@nb.njit(cache=True, inline="always")
+def _smooth_range(pos, L, pairs, table, lo, hi, force, skip_apart):
+    """Adds the forces of harmonic-disk pairs lo to hi - 1 to ``force``; returns their
+    energy, summed in order (``smooth_pairs``)."""
     V = 0.0
     if skip_apart:
-        for k in range(npairs):
+        for k in range(lo, hi):
             i, j = pair(pairs, k)
             dx, dy, r2 = separation(i, j, k, pos, table, L)
             R = table[R_SUM, k]
@@ -176,7 +213,7 @@ def smooth_pairs(pos, L, pairs, table, npairs, force, skip_apart):
             r = math.sqrt(r2)
             V += _smooth_pair(i, j, dx, dy, r, r - R, force)
         return V
-    for k in range(npairs):
+    for k in range(lo, hi):
         i, j = pair(pairs, k)
         dx, dy, r2 = separation(i, j, k, pos, table, L)
         r = math.sqrt(r2)
@@ -253,7 +290,7 @@ def _pair_terms(table, k, params):
 
 
 @nb.njit(cache=True)
-def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
+def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force, size):
     """V = sum over listed pairs of h^2/2 Theta(-h); fills the exact forces.
 
     ``arc[i]`` = R_i u_i: the angles enter h only through these arc lengths.
@@ -261,7 +298,9 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
     force, the generalised force on the arc length R_i u_i.  ``pairs[:npairs]`` must
     hold every pair that can touch.  Three passes over the pair table
     (``neighbours.TABLE_ROWS``): gather each pair's geometry, evaluate every pair at
-    once (``_evaluate_pairs``, branch-free), scatter to the particles.
+    once (``_evaluate_pairs``, branch-free), scatter to the particles.  V is summed by
+    blocks of ``size`` pairs, then the blocks in order (``by_blocks``; 0 + x = x, so a
+    single block, ``size`` >= ``npairs``, gives the sum in pair order).
     """
     _gather_rough(pos, arc, L, pairs, table, 0, npairs)
     _evaluate_pairs(table, 0, npairs, params)
@@ -270,7 +309,18 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
         force[i, 1] = 0.0
         force[i, 2] = 0.0
     total = 0.0
-    for k in range(npairs):
+    for b in range(n_blocks(npairs, size)):
+        lo, hi = block(b, npairs, size)
+        total += _scatter_rough(pairs, table, lo, hi, params, force)
+    return total
+
+
+@nb.njit(cache=True, inline="always")
+def _scatter_rough(pairs, table, lo, hi, params, force):
+    """Adds the forces and torques of evaluated rough pairs lo to hi - 1 to ``force``;
+    returns their energy, summed in order."""
+    total = 0.0
+    for k in range(lo, hi):
         i, j = pair(pairs, k)
         fx, fy, g, v = _pair_terms(table, k, params)
         total += v
@@ -281,28 +331,6 @@ def energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force):
         force[i, 2] += g
         force[j, 2] += g
     return total
-
-
-PAIR_BLOCK = 256         # pairs per task of the parallel pair loop and per partial energy
-PARTICLE_BLOCK = 256     # particles per task of the parallel loops over particles
-
-
-@nb.njit(cache=True, inline="always")
-def n_blocks(n, size):
-    """The number of blocks of ``size`` items that cover n items."""
-    return (n + size - 1) // size
-
-
-@nb.njit(cache=True, inline="always")
-def block(b, n, size):
-    """(lo, hi): block b of n items in blocks of ``size`` holds items lo to hi - 1.
-
-    Unsigned, so that the loops over a block index without numba's wrap-around of
-    negative indices, a compare and a select per access (``_evaluate_pairs`` ran 4 times
-    slower with signed bounds).
-    """
-    lo = b * size
-    return np.uint64(lo), np.uint64(min(lo + size, n))
 
 
 @nb.njit(cache=True, inline="always")
@@ -403,10 +431,16 @@ def contact_data(pos, u, rad, L, pairs, npairs, params, reach2, rough, out):
 
 
 @nb.njit(cache=True)
-def energy_forces(pos, arc, L, pairs, table, npairs, params, force):
+def energy_forces(pos, arc, L, pairs, table, npairs, params, force, by_blocks=None):
     """V and ``force`` (N x 3: F_x, F_y, tau / R) from the centres and the arc lengths
     ``arc`` = R_i u_i: the rough kernel, or with ``arc`` None the harmonic-disk one
-    (mu = 0), chosen when numba compiles the call (it prunes the ``is None`` branch)."""
+    (mu = 0), chosen when numba compiles the call (it prunes the ``is None`` branch).
+    ``by_blocks`` None sums V in pair order; an int (``PAIR_BLOCK``) sums it by blocks of
+    that many pairs, then the blocks in order, as the parallel engine's ``pair_block``
+    tasks do, so that V has the engine's bits."""
     if arc is None:
-        return energy_forces_smooth(pos, L, pairs, table, npairs, force)
-    return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force)
+        return energy_forces_smooth(pos, L, pairs, table, npairs, force, by_blocks)
+    if by_blocks is None:
+        return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force,
+                                   max(npairs, 1))
+    return energy_forces_rough(pos, arc, L, pairs, table, npairs, params, force, by_blocks)
