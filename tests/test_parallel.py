@@ -65,8 +65,11 @@ THREADS = """
 import hashlib, sys
 import numba
 import roughjam as rj
+import roughjam.fire
 sys.path.insert(0, {tests!r})
 from helpers import random_configuration
+
+roughjam.fire.MEMBER_PARTICLES = 64          # a team of every thread at N = 600
 
 print(numba.get_num_threads())
 for surface in (rj.smooth_disks(), rj.TriangleSurface(n=10000, mu=1.0, eps=0.1),
@@ -130,13 +133,18 @@ def test_a_jam_on_the_parallel_engine_is_a_packing(surface, N, one_thread):
 def test_the_engine_follows_the_threshold():
     c = random_configuration(N=64, phi=0.5)
     system = rj.System(c, rj.smooth_disks(), rj.FireParams().skin)
-    assert rj.Fire(rj.FireParams(parallel_from=64)).blocks(system) is not None
+    blocks = rj.Fire(rj.FireParams(parallel_from=64)).blocks(system)
+    assert blocks is not None and blocks.threads == 1      # one member per 1024 disks at most
     assert rj.Fire(rj.FireParams(parallel_from=65)).blocks(system) is None
     assert rj.Fire(rj.FireParams(parallel_from=0)).blocks(system) is None
     assert rj.FireParams().parallel_from == 4096          # where two threads pay (measured)
 
 
-def test_coincident_particles_are_named_on_the_parallel_engine():
+@pytest.mark.parametrize("member_particles", [1024, 1], ids=["team of one", "team"])
+def test_coincident_particles_are_named_on_the_parallel_engine(member_particles, monkeypatch):
+    """The team of one raises as the serial kernels do, a larger team gets a non-finite
+    force; either way the two particles are named."""
+    monkeypatch.setattr(rj.fire, "MEMBER_PARTICLES", member_particles)
     pos = np.random.default_rng(0).random((16, 2)) * 10
     pos[4], pos[9] = (2.5, 3.0), (12.5, 3.0)
     c = rj.Configuration(pos, np.zeros(16), np.full(16, 0.5), 10.0)

@@ -33,6 +33,8 @@ FireState.__doc__ = "Where a FIRE loop is (all float64; npairs is the pair count
 FireConstants = namedtuple("FireConstants", "tol max_iter dt_max dt_min n_delay f_inc f_dec "
                                             "alpha_start f_alpha inv_inertia floor")
 FireConstants.__doc__ = "FIRE's constants for one surface (float64); inv_inertia = 1 / inertia."
+MEMBER_PARTICLES = 1024    # disks per member of the parallel engine's team, at least (on two
+                           # threads 1024 a member made a jam 1.26 times faster, 2048 1.38)
 Blocks = namedtuple("Blocks", "index pair_sums particle_sums moved sync shared out threads")
 Blocks.__doc__ = """The buffers of FIRE's parallel engine: the pair list's ``neighbours.PairIndex``,
 the energies of the pair blocks (``kernels.pair_block``), the sums of ``_residual_power``
@@ -64,7 +66,9 @@ class FireParams:
             parallel engine (``Blocks``) on numba's threads (NUMBA_NUM_THREADS).  Its
             results are the same on any number of threads, and differ from the serial
             engine's by rounding; on one thread (as in a sweep) it runs the serial
-            kernels with its block sums, at the serial engine's cost.  On two vCPUs two
+            kernels with its block sums, at the serial engine's cost.  The team has one
+            member per thread, but at most one per ``MEMBER_PARTICLES`` = 1024 disks.  On
+            two vCPUs two
             threads made a frictionless N = 4096 jam 1.38 times faster than one, and an
             N = 2048 one 1.26 times (timed in turn batch by batch; docs/performance.md).
     """
@@ -504,15 +508,16 @@ class Fire:
 
     def blocks(self, system: System) -> Blocks | None:
         """The parallel engine's buffers for ``system`` if N >= ``parallel_from``
-        (None: the serial engine), sized for its pair list as it is now."""
+        (None: the serial engine), sized for its pair list as it is now, for a team of
+        numba's threads but at most one member per ``MEMBER_PARTICLES`` disks."""
         if not 0 < self.params.parallel_from <= system.N:
             return None
         blocks = n_blocks(system.N, PARTICLE_BLOCK)
+        members = min(nb.get_num_threads(), max(1, system.N // MEMBER_PARTICLES))
         return Blocks(system.plist.index(),
                       np.zeros(n_blocks(len(system.plist.pairs), kernels.PAIR_BLOCK)),
                       np.zeros((blocks, 7)), np.zeros(blocks),
-                      np.zeros(team.SYNC, np.int64), np.zeros(4), np.zeros(9),
-                      nb.get_num_threads())
+                      np.zeros(team.SYNC, np.int64), np.zeros(4), np.zeros(9), members)
 
     def constants(self, surface: Surface, system: System, floor: float) -> FireConstants:
         p = self.params
