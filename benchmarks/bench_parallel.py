@@ -16,7 +16,9 @@ the time on 1 thread over the time on T threads, both with the parallel engine.
 ``--interleaved`` runs only the frictionless jam that way and prints its speed-up by stage
 of phi, with the CPU time stolen by the hypervisor on each side where the kernel reports it
 (/proc/stat).  ``--ceiling`` sets the engine's speed-up beside what T threads that share
-nothing get on this machine at the same moment (``ceiling_table``).
+nothing get on this machine at the same moment (``ceiling_table``).  The team has at most one
+member per ``fire.MEMBER_PARTICLES`` = 1024 disks, so below N = 2048 (the rough jam at
+N = 1024, ``--quick``) "parallel x2" is a team of one, as a user's jam would be.
 Usage:
     python benchmarks/bench_parallel.py [--sizes 512,1024,2048,4096,16384] [--threads 2]
     python benchmarks/bench_parallel.py --quick      # sizes 512, 2048; jams at N = 512, 256
