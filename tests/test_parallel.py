@@ -137,7 +137,7 @@ def test_the_engine_follows_the_threshold():
     assert blocks is not None and blocks.threads == 1      # one member per 1024 disks at most
     assert rj.Fire(rj.FireParams(parallel_from=65)).blocks(system) is None
     assert rj.Fire(rj.FireParams(parallel_from=0)).blocks(system) is None
-    assert rj.FireParams().parallel_from == 4096          # where two threads pay (measured)
+    assert rj.FireParams().parallel_from == 0     # opt-in: a busy core stalls short minimisations
 
 
 @pytest.mark.parametrize("member_particles", [1024, 1], ids=["team of one", "team"])

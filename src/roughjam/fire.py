@@ -62,15 +62,16 @@ class FireParams:
         skin: Verlet skin as a fraction of the smallest radius.
         h_ref: the overlap at which the profile's curvature enters the time step.
         inertia: moment of inertia of u_i in units of R_i^2 (unit mass of the arc length).
-        parallel_from: from this N on (4096 by default; 0: never), FIRE runs its
-            parallel engine (``Blocks``) on numba's threads (NUMBA_NUM_THREADS).  Its
-            results are the same on any number of threads, and differ from the serial
-            engine's by rounding; on one thread (as in a sweep) it runs the serial
-            kernels with its block sums, at the serial engine's cost.  The team has one
-            member per thread, but at most one per ``MEMBER_PARTICLES`` = 1024 disks.  On
-            two vCPUs two
+        parallel_from: from this N on, FIRE runs its parallel engine (``Blocks``) on
+            numba's threads (NUMBA_NUM_THREADS); 0 (the default): never.  Its results are
+            the same on any number of threads, and differ from the serial engine's by
+            rounding; on one thread (as in a sweep) it runs the serial kernels with its
+            block sums, at the serial engine's cost.  The team has one member per thread,
+            but at most one per ``MEMBER_PARTICLES`` = 1024 disks.  On two idle vCPUs two
             threads made a frictionless N = 4096 jam 1.38 times faster than one, and an
-            N = 2048 one 1.26 times (timed in turn batch by batch; docs/performance.md).
+            N = 2048 one 1.26 times; with one of the two cores busy, a minimisation of 20
+            steps at N = 4096 took 10 times longer on two threads than on one
+            (docs/performance.md), which is why it is off by default.
     """
 
     tol: float = 1e-25
@@ -86,7 +87,7 @@ class FireParams:
     skin: float = 0.05
     h_ref: float = 4e-5
     inertia: float = 1.0
-    parallel_from: int = 4096
+    parallel_from: int = 0
 
     CHECKS: ClassVar[dict] = {
         "tol": checks.number(lo=0.0, lo_open=True), "max_iter": checks.integer(lo=1),
