@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from .interrupts import deferred
 from .model import Configuration, check_box, coincident, coincident_error
 from .neighbours import PairList
 from .result import LIST_FULL, NOT_FINITE
@@ -126,10 +127,13 @@ class System:
         from the state it left.  Returns the final status.  Two particles at the same
         centre raise a ValueError naming them (``model.coincident_error``): the serial
         kernels raise ZeroDivisionError there, the parallel ones give a non-finite force.
+        Ctrl-C and SIGTERM during ``loop()`` take effect when it returns
+        (``interrupts.deferred``).
         """
         while True:
             try:
-                status, count, scale = loop()
+                with deferred():
+                    status, count, scale = loop()
             except ZeroDivisionError:
                 raise coincident_error(self.pos, self.L, self.order) from None
             self.plist.count, self.plist.scale = count, scale

@@ -1,6 +1,7 @@
 """The parser tree, the usage error and the entry point."""
 from __future__ import annotations
 
+import signal
 import sys
 
 from .. import __version__
@@ -17,14 +18,26 @@ def build_parser() -> Parser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that a run cleans up as on Ctrl-C."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
 def main(argv=None) -> int:
     parser = build_parser()
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         args = parser.parse_args(argv)
         return args.run(args)
     except UsageError as e:
         print(f"roughjam: error: {e}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("roughjam: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("roughjam: interrupted", file=sys.stderr)
         return 130
