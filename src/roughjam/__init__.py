@@ -5,23 +5,38 @@ The main path::
     import roughjam as rj
     packing = rj.jam(rj.TriangleSurface(n=10000, mu=1.0, eps=0.1), rj.JamParams(N=128), seed=0)
     rj.save_packing("packing.h5", packing)
+
+The names below are imported on first use (PEP 562), so that ``import roughjam`` and the
+command line start without loading numba, h5py, pandas or Dask.
 """
+from importlib import import_module
+
 __version__ = "0.2.0"
 
-from .analysis import Analysis, Measurements, analyse  # noqa: E402
-from .fire import Fire, FireParams  # noqa: E402
-from .lbfgs import Lbfgs, LbfgsParams  # noqa: E402
-from .minimisers import minimise  # noqa: E402
-from .model import Configuration, Contacts, Evaluation, contacts, evaluate  # noqa: E402
-from .protocol import JamParams, Packing, jam  # noqa: E402
-from .result import MinimiseResult, Status  # noqa: E402
-from .storage import load_packing, save_packing  # noqa: E402
-from .surfaces import SineSurface, Surface, TriangleSurface, smooth_disks  # noqa: E402
-from .sweep import load_results  # noqa: E402
-from .system import System  # noqa: E402
+_HOMES = {
+    "analysis": ("Analysis", "Measurements", "analyse"),
+    "fire": ("Fire", "FireParams"),
+    "lbfgs": ("Lbfgs", "LbfgsParams"),
+    "minimisers": ("minimise",),
+    "model": ("Configuration", "Contacts", "Evaluation", "contacts", "evaluate"),
+    "protocol": ("JamParams", "Packing", "jam"),
+    "result": ("MinimiseResult", "Status"),
+    "storage": ("load_packing", "save_packing"),
+    "surfaces": ("SineSurface", "Surface", "TriangleSurface", "smooth_disks"),
+    "sweep": ("load_results",),
+    "system": ("System",),
+}
+_WHERE = {name: module for module, names in _HOMES.items() for name in names}
+__all__ = sorted(_WHERE)
 
-__all__ = ["Analysis", "Configuration", "Contacts", "Evaluation", "Fire", "FireParams",
-           "JamParams", "Lbfgs", "LbfgsParams", "Measurements", "MinimiseResult", "Packing",
-           "SineSurface", "Status", "Surface", "System", "TriangleSurface", "analyse", "contacts",
-           "evaluate", "jam", "load_packing", "load_results", "minimise", "save_packing",
-           "smooth_disks"]
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'roughjam' has no attribute {name!r}")
+    value = getattr(import_module(f".{_WHERE[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

@@ -94,7 +94,8 @@ class CoulombModel:
     mobilised_tol: float = 1e-6
 
     profile: ClassVar[str] = "coulomb"
-    MINIMISERS: ClassVar[tuple] = ("fire",)     # the protocol's choice; it relaxes by damped MD
+    RELAXATIONS: ClassVar[tuple] = ("fire",)    # the protocol's choice; it relaxes by damped MD
+    CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory"})
     REQUIRED: ClassVar[tuple] = ("mu",)         # a sweep grid may leave the others at defaults
     FIELDS: ClassVar[dict] = {"mu": float, "k_t": float, "damping": float, "damping_rot": float,
                               "local_damping": float, "dt": float, "ke_tol": float,
@@ -144,12 +145,16 @@ class CoulombModel:
         """The model of file attributes (a mapping with at least this class's fields)."""
         return cls(**{f.name: _plain(attrs[f.name]) for f in fields(cls)})
 
-    def engine(self, config: Configuration, minimiser: str):
-        """(state, minimiser) for ``protocol.jam``: a CoulombWorkspace and DampedMD."""
-        if minimiser != "fire":
+    def engine(self, config: Configuration, params, fire=None, lbfgs=None):
+        """(state, minimiser) for ``protocol.jam``: a CoulombWorkspace and DampedMD (FIRE's
+        and L-BFGS's parameters do not apply)."""
+        if params.minimiser not in self.RELAXATIONS:
             raise ValueError(f"minimiser must be 'fire' for the coulomb model, which relaxes "
-                             f"by damped MD (got {minimiser!r})")
+                             f"by damped MD (got {params.minimiser!r})")
         return CoulombWorkspace(config, self), DampedMD()
+
+    def contacts(self, config: Configuration) -> "CoulombContacts":
+        return contacts(config, self)
 
     def analyse(self, config: Configuration, rattler_threshold: int = 2) -> Analysis:
         return analyse(config, self, rattler_threshold)

@@ -28,13 +28,15 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .files import StorageError, atomic_path
-from .model import Configuration, contacts
-from .protocol import Packing
-from .surfaces import PROFILES
+
+if TYPE_CHECKING:
+    from .model import Configuration
+    from .protocol import Packing
 
 TYPES = ("S", "L")
 BOND_TYPES = ("contact", "mobilised")
@@ -48,16 +50,18 @@ MEASURED = ("phi_J", "z_J", "n_m", "n_rattlers", "n_contacts", "n_mobilised", "p
 
 
 def surface_record(surface) -> dict:
-    """The surface's numeric parameters (``Surface.to_attrs``), max f and profile_id, the
-    profile's index in ``surfaces.PROFILES`` (0 triangle, 1 sine), for GSD's numeric log."""
+    """The model's numeric parameters (``to_attrs``), max f and profile_id, the model's
+    index in ``models.MODELS`` (0 triangle, 1 sine, 2 coulomb), for GSD's numeric log."""
+    from .models import model_id
+
     attrs = surface.to_attrs()
-    profile = attrs.pop("profile")
-    return dict(attrs, max_f=float(surface.max_f), profile_id=list(PROFILES).index(profile))
+    attrs.pop("profile")
+    return dict(attrs, max_f=float(surface.max_f), profile_id=model_id(surface))
 
 
 def current_contacts(config: Configuration, surface):
-    """The contacts (h_ij < 0) of a configuration (``model.contacts``)."""
-    return contacts(config, surface)
+    """The contacts of a configuration (the model's ``contacts``)."""
+    return surface.contacts(config)
 
 
 # ---------------------------------------------------------------- GSD

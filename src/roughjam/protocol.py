@@ -17,12 +17,12 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from . import checks
-from .analysis import Analysis, analyse
+from .analysis import Analysis
 from .fire import Fire, FireParams
 from .protocol_loop import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
                             START, ProtocolState, compress)
 from .lbfgs import Lbfgs, LbfgsParams
-from .minimisers import MINIMISERS, make_minimiser
+from .minimisers import MINIMISERS
 from .model import Configuration
 from .result import Status
 from .surfaces import Surface, smooth_disks
@@ -186,7 +186,7 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     makes it once, for its largest N).
     """
     seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
-    allowed = getattr(surface, "MINIMISERS", MINIMISERS)    # a model with its own engine
+    allowed = surface.RELAXATIONS
     if params.minimiser not in allowed:
         checks.fail("minimiser", f"{' or '.join(map(repr, allowed))} for this model",
                     params.minimiser)
@@ -224,18 +224,14 @@ def stage(result) -> str:
 
 def engine(surface, config: Configuration, params: JamParams, fire: FireParams,
            lbfgs: LbfgsParams):
-    """(state, minimiser) of a jam: a System with ``params.minimiser``, or the engine of a
-    model that brings its own (``surface.engine``, the Coulomb model's damped MD)."""
-    if hasattr(surface, "engine"):
-        return surface.engine(config, params.minimiser)
-    return System(config, surface, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
+    """(state, minimiser) of a jam: the model's (``models``): a System with
+    ``params.minimiser`` for rough surfaces, the Coulomb model's damped MD."""
+    return surface.engine(config, params, fire, lbfgs)
 
 
 def analyse_packing(config: Configuration, surface, rattler_threshold: int) -> Analysis:
-    """``analysis.analyse``, or the analysis of a model that brings its own."""
-    if hasattr(surface, "analyse"):
-        return surface.analyse(config, rattler_threshold)
-    return analyse(config, surface, rattler_threshold)
+    """The model's analysis (``analysis.analyse`` for rough surfaces)."""
+    return surface.analyse(config, rattler_threshold)
 
 
 Progress = Callable[[dict], None]

@@ -26,14 +26,13 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import __version__, coulomb
+from . import __version__, coulomb, models
 from .analysis import Measurements
 from .files import atomic_write
 from .fire import FireParams
 from .lbfgs import LbfgsParams
 from .model import Configuration
 from .protocol import JamParams, Packing, analyse_packing
-from .surfaces import from_attrs
 
 CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
@@ -123,10 +122,8 @@ def work_counts(a, minimiser: str) -> dict:
 
 
 def model_of(attrs):
-    """The surface, or the Coulomb model (``profile = "coulomb"``), of file attributes."""
-    if attrs.get("profile") == coulomb.CoulombModel.profile:
-        return coulomb.CoulombModel.from_attrs(attrs)
-    return from_attrs(attrs)
+    """The model of file attributes (``models.from_attrs``)."""
+    return models.from_attrs(attrs)
 
 
 def _open(path):

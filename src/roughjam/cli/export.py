@@ -11,8 +11,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..export import FORMATS, GsdTrajectory
-from ..files import StorageError
+from ..export import FORMATS
 from .draw import check_target, read_packing
 from .usage import UsageError
 
@@ -56,6 +55,7 @@ def needs(fmt: str) -> None:
 
 def run(args) -> int:
     from ..export import export
+    from ..files import StorageError
 
     source, out = args.source, args.output
     if source.is_dir():
@@ -92,12 +92,14 @@ def add_trajectory_arguments(p) -> None:
                         "flip (default 100)")
 
 
-def trajectory_observer(args, surface) -> GsdTrajectory | None:
+def trajectory_observer(args, surface):
     """The observer for ``protocol.jam`` that ``--trajectory`` asks for (checked here)."""
     if args.trajectory is None:
         if args.every is not None:
             raise UsageError("--every needs --trajectory FILE.gsd")
         return None
+    from ..export import GsdTrajectory
+
     needs(check_target(args.trajectory, ("gsd",), None, "--trajectory"))
     try:
         return GsdTrajectory(args.trajectory, 100 if args.every is None else args.every, surface)

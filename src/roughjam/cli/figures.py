@@ -4,8 +4,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..files import StorageError
-from ..plots import PlotError, existing_figures, write_figures
 from .usage import UsageError
 
 
@@ -23,6 +21,9 @@ def add_parser(sub):
 
 def run(args) -> int:
     """Check the folders, write the figures, print the files and the messages."""
+    from ..files import StorageError
+    from ..plots import PlotError, existing_figures, write_figures
+
     for results in args.results:
         if not results.is_dir():
             raise UsageError(f"results folder {results} does not exist")

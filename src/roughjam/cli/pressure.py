@@ -43,16 +43,19 @@ def _write_json(path: Path, data) -> None:
 
 
 def _load(path: Path):
+    from ..models import ModelError, require
     from ..storage import PackingFileError, load_packing
+
     if not path.is_file():
         raise UsageError(f"packing must be an existing file (got {path})")
     try:
         packing = load_packing(path)
     except PackingFileError as e:
         raise UsageError(str(e)) from None
-    if not hasattr(packing.surface, "params"):
-        raise UsageError(f"packing must be of a rough surface (got {packing.surface.profile!r} "
-                         f"in {path})")
+    try:
+        require(packing.surface, "pressure")
+    except ModelError as e:
+        raise UsageError(f"{path}: {e}") from None
     if not packing.jammed:
         raise UsageError(f"packing must be jammed (got status {packing.status!r} in {path})")
     return packing

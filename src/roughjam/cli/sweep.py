@@ -4,8 +4,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..files import StorageError
-from ..sweep import SweepError, SweepStopped, execute, load_sweep
 from .usage import UsageError
 from .progress import SweepBar
 
@@ -22,6 +20,9 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    from ..files import StorageError
+    from ..sweep import SweepError, SweepStopped, execute, load_sweep
+
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be an integer >= 1 (got {args.workers})")
     if not 0 < args.connect_timeout <= 3600:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from .base import Surface, n_coordinates
+from .base import RoughModel, Surface, n_coordinates
 from .sine import SineSurface
 from .triangle import TriangleSurface
 
@@ -26,9 +26,7 @@ def from_attrs(attrs: Mapping[str, Any]) -> Surface:
     """The surface stored in file attributes (files without ``profile`` are triangles)."""
     profile = attrs.get("profile", "triangle")
     profile = profile.decode() if isinstance(profile, bytes) else str(profile)
-    cls = surface_class(profile)
-    return cls(**{k: t(attrs[k].item() if hasattr(attrs[k], "item") else attrs[k])
-                  for k, t in cls.FIELDS.items()})
+    return surface_class(profile).from_attrs(attrs)
 
 
 def smooth_disks() -> TriangleSurface:
@@ -36,5 +34,5 @@ def smooth_disks() -> TriangleSurface:
     return TriangleSurface(n=2, mu=0.0, eps=0.25)
 
 
-__all__ = ["PROFILES", "SineSurface", "Surface", "TriangleSurface", "from_attrs",
+__all__ = ["PROFILES", "RoughModel", "SineSurface", "Surface", "TriangleSurface", "from_attrs",
            "n_coordinates", "smooth_disks", "surface_class"]

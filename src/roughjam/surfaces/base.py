@@ -28,6 +28,40 @@ def check_amplitude(surface, parameter: str = "mu") -> None:
                          f"max f = {surface.max_f:.3g})")
 
 
+class RoughModel:
+    """What a rough surface is as an interaction model (``models``): relaxed by FIRE or
+    L-BFGS on a ``System``, analysed by ``analysis.analyse``, with every capability."""
+
+    RELAXATIONS: ClassVar[tuple] = ("fire", "lbfgs")
+    CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
+                                                   "pressure"})
+
+    def engine(self, config, params, fire, lbfgs):
+        """(System, minimiser) for ``protocol.jam``: ``params.minimiser`` on a System."""
+        from ..minimisers import make_minimiser
+        from ..system import System
+
+        return System(config, self, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
+
+    def contacts(self, config):
+        """``model.contacts``: the pairs with h_ij < 0 and their forces."""
+        from ..model import contacts
+
+        return contacts(config, self)
+
+    def analyse(self, config, rattler_threshold: int = 2):
+        """``analysis.analyse``: rattlers removed, phi_J, z_J, n_m, pressure."""
+        from ..analysis import analyse
+
+        return analyse(config, self, rattler_threshold)
+
+    @classmethod
+    def from_attrs(cls, attrs):
+        """The surface of file attributes (a mapping with at least its ``FIELDS``)."""
+        return cls(**{k: t(attrs[k].item() if hasattr(attrs[k], "item") else attrs[k])
+                      for k, t in cls.FIELDS.items()})
+
+
 def n_coordinates(surface) -> int:
     """The coordinates a particle moves in on ``surface``: x, y and, unless the surface
     is smooth (mu = 0, harmonic disks, whose angles do not enter h), s = R u."""

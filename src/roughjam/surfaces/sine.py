@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 
 from .. import checks
-from .base import check_amplitude
+from .base import RoughModel, check_amplitude
 
 SineParams = namedtuple("SineParams", "n mu_over_n mu mu_n")
 SineParams.__doc__ = "Kernel parameters of the sine profile."
@@ -25,7 +25,7 @@ def sine_kernel(omega, params):
 
 
 @dataclass(frozen=True)
-class SineSurface:
+class SineSurface(RoughModel):
     """f(theta) = (mu/n) cos(n theta): period 2 pi/n, maximal slope mu, no linear piece.
 
     |f'| reaches mu only at isolated angles, so no contact is fully mobilised (n_m = 0).

@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 
 from .. import checks
-from .base import check_amplitude
+from .base import RoughModel, check_amplitude
 
 TriangleParams = namedtuple("TriangleParams", "k mu eps inv_eps mu_over_k mu_k")
 TriangleParams.__doc__ = "Kernel parameters of the triangle profile, k = n / 2 pi."
@@ -58,7 +58,7 @@ def triangle_kernel(omega, params):
 
 
 @dataclass(frozen=True)
-class TriangleSurface:
+class TriangleSurface(RoughModel):
     """The paper's rough surface: f(theta) = mu (2 pi/n) Tri_eps(n theta/2 pi).
 
     Attributes:
