@@ -26,7 +26,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pandas as pd
 from matplotlib import colormaps
@@ -148,16 +147,17 @@ def force_ratios(results_dir: str | os.PathLike, rows: pd.DataFrame) -> np.ndarr
     Raises PlotError naming the file if it cannot be read (checksums included) or holds
     forces that no packing has (f_n <= 0, non-finite, |f_t/f_n| > 10 max(mu, 1)).
     """
+    from .storage import PackingFileError, open_verified
+
     parts = [np.empty(0)]
     for name, mu in zip(rows["file"], rows["mu"]):
         path = Path(results_dir) / name
         try:
-            with h5py.File(path, "r") as f:
+            with open_verified(path) as f:
                 rattler = f["rattler"][()]
                 c = {k: f["contacts"][k][()] for k in ("i", "j", "f_n", "f_t")}
-        except (OSError, KeyError, ValueError) as e:
-            raise PlotError(f"{path} is not a readable packing file "
-                            f"({str(e).splitlines()[0][:160]})") from None
+        except PackingFileError as e:
+            raise PlotError(str(e).splitlines()[0][:300]) from None
         kept = ~(rattler[c["i"]] | rattler[c["j"]])
         f_n, f_t = c["f_n"][kept], c["f_t"][kept]
         ratio = np.abs(f_t / np.where(f_n > 0, f_n, np.nan))

@@ -10,14 +10,20 @@ Layout (docs/file-format.md; float64 unless marked):
   LbfgsParams field as ``lbfgs_<name>``, and every measurement (phi_J, z_J, n_m,
   n_rattlers, ...) of a jammed packing.
 
-Every dataset is chunked with HDF5's Fletcher32 checksum, so a corrupted file is
-refused on reading (``PackingFileError``).  The file is built in memory and written
+Every dataset is chunked with HDF5's Fletcher32 checksum, and the root attribute
+``sha256`` holds a SHA-256 digest of every dataset and every attribute of the file
+(``file_digest``: a canonical serialisation of names, types, shapes and bytes), verified on
+every read: a damaged or edited file is refused (``PackingFileError``, one line naming the
+file), and so is any error HDF5 raises while reading it.  The file is built in memory and written
 by ``files.atomic_write`` (free space checked first), so a full or read-only disk
 is a ``StorageError`` and never reaches HDF5.  Files of format 0.1 (no ``profile``,
-a single ``fire_iterations`` count, no checksums) load too.
+a single ``fire_iterations`` count, no checksums) and of 0.2.0 (no digest) load too:
+without a digest, only HDF5's checksums guard them.
 """
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import io
 import os
 from dataclasses import fields
@@ -40,6 +46,55 @@ CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
 class PackingFileError(ValueError):
     """A file that is not a readable packing file (missing, truncated, corrupted)."""
+
+
+DIGEST = "sha256"               # the root attribute with the file's digest (file_digest)
+DIGEST_TAG = b"roughjam packing digest 1"
+# what h5py and the readers raise on a damaged file (RuntimeError: HDF5's errors in a
+# dataset's or attribute's metadata; the others: missing or malformed items)
+READ_ERRORS = (OSError, RuntimeError, KeyError, ValueError, TypeError, IndexError,
+               OverflowError)
+
+
+def _canonical(v) -> bytes:
+    """A value's bytes with its type: text as UTF-8, numbers and arrays as their
+    little-endian dtype, shape and raw bytes."""
+    if isinstance(v, str):
+        return b"str:" + v.encode("utf-8", "surrogatepass")
+    if isinstance(v, bytes):
+        return b"bytes:" + v
+    a = np.asarray(v)
+    if a.dtype.kind in "OSU":
+        text = "\x00".join(x.decode("utf-8", "surrogateescape") if isinstance(x, bytes) else str(x)
+                           for x in a.ravel())
+        return f"strs{a.shape}:".encode() + text.encode("utf-8", "surrogatepass")
+    a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
+    return f"{a.dtype.str}{a.shape}:".encode() + a.tobytes()
+
+
+def file_digest(f: h5py.File) -> str:
+    """The SHA-256 digest (hex) of every group, dataset and attribute of ``f`` (the
+    ``sha256`` attribute aside): each item's path, kind, attributes by name, and a
+    dataset's dtype, shape and bytes, each length-prefixed, in sorted order."""
+    h = hashlib.sha256(DIGEST_TAG)
+
+    def frame(data: bytes) -> None:
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+
+    items = []
+    f.visititems(lambda name, obj: items.append((name, obj)))
+    for name, obj in [("", f)] + sorted(items, key=lambda item: item[0]):
+        dataset = isinstance(obj, h5py.Dataset)
+        frame(f"{'dataset' if dataset else 'group'} /{name}".encode())
+        keys = sorted(k for k in obj.attrs if not (obj is f and k == DIGEST))
+        frame(str(len(keys)).encode())
+        for k in keys:
+            frame(k.encode("utf-8", "surrogatepass"))
+            frame(_canonical(obj.attrs[k]))
+        if dataset:
+            frame(_canonical(obj[()]))
+    return h.hexdigest()
 
 
 def _dataset(group, name: str, data) -> None:
@@ -80,6 +135,7 @@ def packing_bytes(packing: Packing) -> bytes:
     buffer = io.BytesIO()
     with h5py.File(buffer, "w") as f:
         _write(f, packing)
+        f.attrs[DIGEST] = file_digest(f)
     return buffer.getvalue()
 
 
@@ -131,49 +187,76 @@ def model_of(attrs):
 
 def _open(path):
     """The HDF5 file at ``path`` for reading, or PackingFileError naming it."""
-    if not Path(path).is_file():
+    if not Path(path).exists():
         raise PackingFileError(f"{path} is not a readable packing file (no such file)")
+    if not Path(path).is_file():
+        raise PackingFileError(f"{path} is not a readable packing file (a folder, not a file)"
+                               if Path(path).is_dir() else
+                               f"{path} is not a readable packing file (not a regular file)")
     try:
         return h5py.File(path, "r")
-    except (OSError, ValueError) as e:
+    except READ_ERRORS as e:
         raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
 
 
 def _cause(e: Exception) -> str:
     """HDF5's reason in a few words: the text in its parentheses, else the message."""
-    text = str(e).strip("'\"")
+    text = str(e).strip("'\"").splitlines()[0] if str(e).strip() else ""
     if "(" in text and text.endswith(")"):
         text = text[text.index("(") + 1:-1]
     return text.strip() or type(e).__name__
 
 
-def _verify(f: h5py.File) -> None:
-    """Read every dataset, so that HDF5 checks its Fletcher32 checksum."""
-    def read(name, obj):
-        if isinstance(obj, h5py.Dataset):
-            obj[()]
+def _verify(f: h5py.File, path) -> None:
+    """Check the file's digest (``file_digest``; reading every dataset also makes HDF5
+    check its Fletcher32 checksum).  A file without one (formats 0.1 and 0.2) has its
+    datasets read, so that HDF5 checks their checksums."""
+    if DIGEST not in f.attrs:
+        f.visititems(lambda name, obj: obj[()] if isinstance(obj, h5py.Dataset) else None)
+        return
+    stored = f.attrs[DIGEST]
+    if isinstance(stored, bytes):
+        stored = stored.decode("ascii", "replace")
+    if not isinstance(stored, str) or stored != file_digest(f):
+        raise PackingFileError(f"{path} is not a readable packing file (its SHA-256 digest does "
+                               "not match its contents: the file is damaged or was edited)")
 
-    f.visititems(read)
+
+@contextlib.contextmanager
+def open_verified(path: str | os.PathLike):
+    """The packing file at ``path``, open for reading once its digest is verified.
+
+    Any error while opening or reading it in the block (HDF5's included) becomes a
+    PackingFileError naming the file.
+    """
+    try:
+        with _open(path) as f:
+            _verify(f, path)
+            yield f
+    except PackingFileError:
+        raise
+    except READ_ERRORS as e:
+        raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
 
 
 def load_packing(path: str | os.PathLike) -> Packing:
     """Read a packing file; the analysis is recomputed from the stored coordinates.
 
     Raises:
-        PackingFileError: the file is missing, not HDF5, truncated, fails its checksums or
-            lacks a packing's datasets and attributes; the message names the file.
+        PackingFileError: the file is missing, not HDF5, truncated, fails its digest or
+            checksums or lacks a packing's datasets and attributes; the message names the
+            file.
     """
     try:
         return _load(path)
     except PackingFileError:
         raise
-    except (OSError, KeyError, ValueError, TypeError) as e:
+    except READ_ERRORS as e:
         raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
 
 
 def _load(path) -> Packing:
-    with _open(path) as f:
-        _verify(f)
+    with open_verified(path) as f:
         a = f.attrs
         config = coulomb.read_state(f, Configuration(f["positions"][()], f["angles"][()],
                                                      f["radii"][()], float(a["box_length"])))
@@ -193,23 +276,19 @@ def _load(path) -> Packing:
 
 
 def stored_params(path: str | os.PathLike) -> JamParams:
-    """The protocol parameters a packing file was made with (PackingFileError if unreadable)."""
-    try:
-        with _open(path) as f:
-            return _attrs(f.attrs, JamParams)
-    except (OSError, KeyError, ValueError, TypeError) as e:
-        if isinstance(e, PackingFileError):
-            raise
-        raise PackingFileError(f"{path} is not a readable packing file ({_cause(e)})") from None
+    """The protocol parameters a packing file was made with (PackingFileError if unreadable
+    or if it fails its digest)."""
+    with open_verified(path) as f:
+        return _attrs(f.attrs, JamParams)
 
 
 def stored_measurements(path: str | os.PathLike) -> Measurements:
-    """The measurements as written in the file (not recomputed)."""
-    with _open(path) as f:
+    """The measurements as written in the file (not recomputed; the digest verified)."""
+    with open_verified(path) as f:
         return _attrs(f.attrs, Measurements)
 
 
 def stored_status(path: str | os.PathLike) -> str:
-    """The status ("jammed" or "failed") written in a packing file."""
-    with _open(path) as f:
+    """The status ("jammed" or "failed") written in a packing file (the digest verified)."""
+    with open_verified(path) as f:
         return str(f.attrs["status"])

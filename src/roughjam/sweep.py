@@ -47,7 +47,6 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Iterator, Protocol
 
-import h5py
 import numpy as np
 import pandas as pd
 
@@ -388,9 +387,9 @@ def _write_series(path: Path, packing, series: PressureSeries) -> None:
 
 def read_row(path: Path, root: Path) -> dict:
     """One results row from a packing file's attributes (format 0.1 files included)."""
-    from .storage import work_counts
+    from .storage import open_verified, work_counts
 
-    with h5py.File(path, "r") as f:
+    with open_verified(path) as f:
         a = f.attrs
         row = {k: (a[k].item() if isinstance(a[k], np.generic) else a[k])
                for k in COLUMNS if k in a}
