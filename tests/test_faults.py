@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 
 import roughjam as rj
-from roughjam.storage import PackingFileError
+from roughjam.storage import PackingFileError, file_digest
 from roughjam.sweep import load_sweep
 
 
@@ -377,8 +377,9 @@ def test_figures_on_a_malformed_results_table_is_one_line(results, tmp_path, tex
 def test_the_aggregate_refuses_an_out_of_range_measurement(results, tmp_path):
     res = copy_of(results, tmp_path)
     victim = sorted((res / "packings").glob("*mu0.5*.h5"))[0]
-    with h5py.File(victim, "r+") as f:
+    with h5py.File(victim, "r+") as f:        # with a digest that matches: an intact file
         f.attrs["z_J"] = float("nan")
+        f.attrs["sha256"] = file_digest(f)
     f = tmp_path / "again.toml"
     f.write_text(SWEEP.format(out=res, samples=1, N=16))
     r = roughjam("sweep", f, "--workers", "1", timeout=300)

@@ -257,14 +257,17 @@ def test_a_store_made_with_another_protocol_is_refused(tmp_path):
     assert r.returncode == 0 and "2 jammed, 0 failed, 0 raised, 2 already done" in r.stdout
 
 
-def test_an_unreadable_packing_file_in_the_store_is_one_line(tmp_path):
+def test_an_unreadable_packing_file_in_the_store_is_set_aside_and_run_again(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
     sweep = load_sweep(f)
-    sweep.path(sweep.points[0], 0).write_bytes(b"not an HDF5 file")
+    victim = sweep.path(sweep.points[0], 0)
+    victim.write_bytes(b"not an HDF5 file")
     r = roughjam("sweep", f, "--workers", "1", timeout=600)
-    assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "is not a readable packing file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "is not a readable packing file" in r.stderr and victim.name in r.stderr
+    assert "2 jammed, 0 failed, 0 raised, 0 already done, 1 damaged and run again" in r.stdout
+    assert victim.with_name(victim.name + ".damaged").read_bytes() == b"not an HDF5 file"
 
 
 SINE = """
@@ -401,3 +404,158 @@ def test_pressure_series_of_coulomb_points_are_refused(tmp_path):
 def test_every_example_sweep_file_is_valid(path):
     sweep = load_sweep(path, create=False)
     assert sweep.n_jobs >= len(sweep.points) >= 1
+
+
+# ------------------------------------------------------------------ the results store, in process
+
+STORE = """
+output = "out"
+samples = 2
+[[grid]]
+model = "coulomb"
+mu = 0.5
+N = 16
+[[grid]]
+n = 10000
+mu = 0.5
+eps = 0.1
+N = 16
+"""
+
+
+def run_pending(sweep):
+    """Every pending jam of ``sweep``, in this process (what a worker does)."""
+    from roughjam.sweep import run_one
+
+    for p, s in list(sweep.pending()):
+        run_one(p, s, sweep.path(p, s), sweep.params(p))
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    from roughjam.sweep import collect
+
+    root = tmp_path_factory.mktemp("store")
+    sweep = load_sweep(write(root, STORE))
+    run_pending(sweep)
+    collect(sweep)
+    return root
+
+
+@pytest.fixture
+def store(built, tmp_path):
+    import shutil
+
+    shutil.copytree(built, tmp_path / "s")
+    return load_sweep(tmp_path / "s" / "sweep.toml")
+
+
+def test_a_damaged_finished_packing_is_reported_and_run_again_never_counted(store):
+    import h5py
+
+    from roughjam.sweep import collect
+
+    p = store.points[1]
+    victim = store.path(p, 1)
+    with h5py.File(victim, "r+") as f:
+        f.attrs["phi_J"] = 7.0
+    messages = store.check_store()
+    assert len(messages) == 1 and victim.name in messages[0] and "digest" in messages[0]
+    assert not victim.exists() and victim.with_name(victim.name + ".damaged").exists()
+    assert list(store.pending()) == [(p, 1)]
+    table = collect(store)
+    assert len(table) == 3 and (table.phi_J < 1).all()
+    run_pending(store)
+    assert len(collect(store)) == 4
+
+
+@pytest.mark.parametrize("edit", ["cut", "cut both", "phi_J", "aggregate", "packing"])
+def test_load_results_refuses_a_table_that_does_not_match_the_store(store, edit):
+    import h5py
+
+    import roughjam as rj
+
+    out = store.output
+    table = pd.read_csv(out / "results.csv")
+    if edit.startswith("cut"):
+        table.iloc[:2].to_csv(out / "results.csv", index=False)
+        if edit == "cut both":          # and an aggregate that matches the cut table
+            from roughjam.sweep import aggregate
+            aggregate(table.iloc[:2]).to_csv(out / "aggregate.csv", index=False)
+    elif edit == "phi_J":
+        table.loc[1, "phi_J"] = 7.0
+        table.to_csv(out / "results.csv", index=False)
+    elif edit == "aggregate":
+        agg = pd.read_csv(out / "aggregate.csv")
+        agg.loc[0, "jammed"] = 1
+        agg.to_csv(out / "aggregate.csv", index=False)
+    else:
+        with h5py.File(out / table.file[0], "r+") as f:
+            f.attrs["phi_J"] = 0.8
+    with pytest.raises(SweepError, match="does not match"):
+        rj.load_results(out)
+
+
+def test_load_results_of_a_sound_store(store):
+    import roughjam as rj
+
+    results, agg = rj.load_results(store.output)
+    assert len(results) == 4 and len(agg) == 2 and (agg.jammed == 2).all()
+
+
+def test_a_sweep_never_replaces_tables_it_did_not_write(store):
+    from roughjam.sweep import collect
+
+    mine = store.output / "aggregate.csv"
+    mine.write_text("my own numbers\n")
+    for call in (store.check_tables, lambda: collect(store)):
+        with pytest.raises(SweepError, match="aggregate.csv in .* not written by a sweep"):
+            call()
+    assert mine.read_text() == "my own numbers\n"
+
+
+def test_coulomb_grids_may_list_every_option_and_each_is_its_own_point(tmp_path):
+    text = STORE.replace("mu = 0.5\nN = 16", "mu = 0.5\ndamping_rot = [0.05, 0.5]\n"
+                         "local_damping = [0.0, 0.2]\ndt = [0.1, 0.05]\nN = 16", 1)
+    sweep = load_sweep(write(tmp_path, text))
+    assert len(sweep.points) == 9 and len({p.name for p in sweep.points}) == 9
+
+
+def test_an_added_option_value_is_a_new_point_not_already_done(store):
+    from roughjam.coulomb import CoulombModel
+
+    text = (store.output.parent / "sweep.toml").read_text()
+    f = write(store.output.parent, text.replace("mu = 0.5\nN = 16", "mu = 0.5\n"
+                                                "damping_rot = [0.05, 0.5]\nN = 16", 1))
+    sweep = load_sweep(f)
+    pending = list(sweep.pending())
+    assert [p.surface for p, s in pending] == [CoulombModel(mu=0.5, damping_rot=0.5)] * 2
+
+
+def test_a_store_of_version_0_2_0_keeps_resuming(store):
+    """Files under 0.2.0's names (no key, no digest), tables without a manifest: counted,
+    and only where their model is the point's (a Coulomb file of 0.2.0 named like two
+    points counts for the one it was made with)."""
+    import h5py
+
+    from roughjam.sweep import MANIFEST, collect
+
+    out = store.output
+    for p, s in store.jobs():
+        old = store.legacy_path(p, s)
+        store.path(p, s).rename(old)
+        with h5py.File(old, "r+") as f:
+            del f.attrs["sha256"]
+    (out / MANIFEST).unlink()
+    table = pd.read_csv(out / "results.csv")
+    table["file"] = [f.replace(f"_{p}_seed", "_seed") for f, p in
+                     zip(table.file, [store.points[0].key, store.points[1].key] * 2)]
+    table.drop(columns=["md_steps"]).to_csv(out / "results.csv", index=False)   # 0.2.0's columns
+    assert list(store.pending()) == [] and store.check_store() == []
+    store.check_tables()
+    assert len(collect(store)) == 4 and (out / MANIFEST).exists()
+    text = (out.parent / "sweep.toml").read_text()
+    wider = load_sweep(write(out.parent, text.replace("mu = 0.5\nN = 16", "mu = 0.5\n"
+                                                      "damping_rot = [0.05, 0.5]\nN = 16", 1)))
+    assert [p.surface.damping_rot for p, s in wider.pending()] == [0.5, 0.5]
+    assert len(list(wider.finished())) == 4

@@ -98,10 +98,37 @@ class Point:
     radius_large: float
 
     @property
-    def name(self) -> str:
-        """A file-name stem that gives back the point's exact values (``checks.token``)."""
+    def legacy_name(self) -> str:
+        """The file-name stem of roughjam 0.2.0: readable fields only (a Coulomb point's
+        lacks damping_rot, local_damping, dt and the others)."""
         return (f"{self.surface.name}_N{self.N}"
                 f"_rs{checks.token(self.radius_small)}_rl{checks.token(self.radius_large)}")
+
+    @property
+    def key(self) -> str:
+        """12 hex digits of the SHA-256 of every parameter of the point: the model's
+        (``to_attrs``), N and the radii, as exact JSON (floats by repr)."""
+        import hashlib
+        import json
+
+        doc = dict(model=self.surface.to_attrs(), N=self.N, radius_small=self.radius_small,
+                   radius_large=self.radius_large)
+        text = json.dumps(doc, sort_keys=True, allow_nan=False)
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    @property
+    def name(self) -> str:
+        """A file-name stem: the readable fields and ``key``, so that points that differ in
+        any parameter have different names."""
+        return f"{self.legacy_name}_{self.key}"
+
+    def made(self, attrs) -> bool:
+        """Whether a packing file's attributes are of this point (model, N and radii)."""
+        from .storage import model_of
+
+        return (model_of(attrs) == self.surface and int(attrs["N"]) == self.N
+                and float(attrs["radius_small"]) == self.radius_small
+                and float(attrs["radius_large"]) == self.radius_large)
 
 
 @dataclass(frozen=True)
@@ -135,36 +162,85 @@ class Sweep:
     def n_jobs(self) -> int:
         return self.samples * len(self.points)
 
+    def legacy_path(self, p: Point, seed: int) -> Path:
+        return self.output / "packings" / f"{p.legacy_name}_seed{seed}.h5"
+
     def jobs(self) -> Iterator[tuple[Point, int]]:
         """Every (point, seed), seed by seed, so that each point gets data early (lazily)."""
         return ((p, s) for s in range(self.samples) for p in self.points)
 
-    def finished(self) -> Iterator[tuple[Point, int]]:
-        """The jobs whose packing file exists."""
-        names = {f.name for f in (self.output / "packings").glob("*.h5")}
-        return ((p, s) for p, s in self.jobs() if self.path(p, s).name in names)
+    def located(self, p: Point, seed: int, names: set | None = None) -> Path | None:
+        """The packing file of a finished job, or None: the file under the point's name, or
+        a file of roughjam 0.2.0 under its old name (``Point.legacy_name``) whose model, N
+        and radii are the point's (read with its digest or checksums verified; a damaged one
+        raises PackingFileError).  ``names``: the store's file names, if listed already."""
+        from .storage import open_verified
 
-    def series_path(self, p: Point, seed: int) -> Path:
-        return self.output / "pressure" / f"{p.name}_seed{seed}.json"
+        if names is None:
+            names = {f.name for f in (self.output / "packings").glob("*.h5")}
+        if self.path(p, seed).name in names:
+            return self.path(p, seed)
+        old = self.legacy_path(p, seed)
+        if old.name in names:
+            with open_verified(old) as f:
+                if p.made(f.attrs):
+                    return old
+        return None
+
+    def finished(self) -> Iterator[tuple[Point, int, Path]]:
+        """(point, seed, file) of the jobs whose packing file exists (``located``)."""
+        names = {f.name for f in (self.output / "packings").glob("*.h5")}
+        for p, s in self.jobs():
+            path = self.located(p, s, names)
+            if path is not None:
+                yield p, s, path
+
+    def series_path(self, p: Point, seed: int, packing: Path | None = None) -> Path:
+        """The series file of a job (beside a packing file of 0.2.0, under its old name)."""
+        stem = packing.stem if packing is not None else f"{p.name}_seed{seed}"
+        return self.output / "pressure" / f"{stem}.json"
 
     def pending(self) -> Iterator[tuple[Point, int]]:
         """The jobs without a packing file, or without a series file under ``[pressure]``."""
+        from .storage import PackingFileError
+
         names = {f.name for f in (self.output / "packings").glob("*.h5")}
         series = {f.name for f in (self.output / "pressure").glob("*.json")}
-        return ((p, s) for p, s in self.jobs() if self.path(p, s).name not in names
-                or (self.pressure and self.series_path(p, s).name not in series))
-
-    def check_store(self) -> None:
-        """Raise SweepError if a finished jam of this sweep was made with other
-        protocol parameters than this sweep's (its results would be mixed in)."""
-        from .storage import PackingFileError, stored_params
-
-        for p, s in self.finished():
-            path = self.path(p, s)
+        for p, s in self.jobs():
             try:
-                stored = stored_params(path)
-            except PackingFileError as e:
-                raise SweepError(str(e)) from None
+                path = self.located(p, s, names)
+            except PackingFileError:
+                path = None
+            if path is None or (self.pressure and self.series_path(p, s, path).name not in series):
+                yield p, s
+
+    def check_store(self) -> list[str]:
+        """Verify every finished packing of this sweep before it counts; return what was
+        wrong with the damaged ones, each moved aside to ``<file>.damaged`` (so that its
+        jam runs again; nothing is deleted).
+
+        Raises SweepError if a finished jam of this sweep was made with other protocol
+        parameters than this sweep's (its results would be mixed in).
+        """
+        from .storage import PackingFileError, open_verified, stored_params
+
+        damaged = []
+        names = {f.name for f in (self.output / "packings").glob("*.h5")}
+        for p, s in self.jobs():
+            for path in (self.path(p, s), self.legacy_path(p, s)):
+                if path.name not in names:
+                    continue
+                try:
+                    with open_verified(path) as f:      # the digest, every dataset
+                        f.attrs["status"]
+                except PackingFileError as e:
+                    names.discard(path.name)
+                    damaged.append(f"{e}; moved to {_set_aside(path).name}, its jam runs again")
+        for p, s in self.jobs():
+            path = self.located(p, s, names)
+            if path is None:
+                continue
+            stored = stored_params(path)
             wanted = self.params(p)
             for f in fields(JamParams):
                 old, new = getattr(stored, f.name), getattr(wanted, f.name)
@@ -173,6 +249,82 @@ class Sweep:
                            if f.name in PROTOCOL_KEYS else "")
                     raise SweepError(f"{path.relative_to(self.output)} was made with {f.name} = "
                                      f"{old!r}, this sweep has {new!r}: {fix}use a new output folder")
+        return damaged
+
+    def check_tables(self) -> None:
+        """Raise SweepError naming the tables in the output folder that a sweep did not
+        write (``_own_tables``): a sweep never replaces them."""
+        foreign = [name for name in TABLES if not _own_table(self.output, name)]
+        if foreign:
+            raise SweepError(f"{', '.join(foreign)} in {self.output} not written by a sweep "
+                             "(or edited since): move them away or use another output folder")
+
+
+TABLES = ("results.csv", "aggregate.csv", "pressure.csv")
+MANIFEST = "store.json"         # what the sweep wrote: its packing files and its tables
+
+
+def _set_aside(path: Path) -> Path:
+    """Rename a damaged packing file to ``<name>.damaged`` (``.damaged.1``, ... if taken)."""
+    for k in itertools.count():
+        target = path.with_name(path.name + (".damaged" if k == 0 else f".damaged.{k}"))
+        if not target.exists():
+            try:
+                os.rename(path, target)
+            except OSError as e:
+                raise StorageError(path, e.strerror or str(e), e.errno) from None
+            return target
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _manifest(output: Path) -> dict | None:
+    """The store's manifest (``MANIFEST``), or None without one (a store of 0.2.0)."""
+    import json
+
+    path = output / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        doc = json.loads(path.read_bytes())
+        if not (isinstance(doc, dict) and isinstance(doc.get("files"), list)
+                and isinstance(doc.get("tables"), dict)):
+            raise ValueError("not a store manifest")
+        return doc
+    except (OSError, ValueError) as e:
+        raise SweepError(f"{path} is not a readable store manifest ({e}); move it away to "
+                         "rebuild the tables") from None
+
+
+# columns that the header of each table of a sweep of 0.2.0 has (it starts with "profile")
+LEGACY_HEADERS = {"results.csv": {"profile", "seed", "status", "phi_J", "file"},
+                  "aggregate.csv": {"profile", "N", "jammed", "failed"},
+                  "pressure.csv": {"profile", "seed"}}
+
+
+def _own_table(output: Path, name: str) -> bool:
+    """Whether the table ``name`` is absent or a sweep wrote it: its SHA-256 is one the
+    manifest records (the last two written), or, in a store without a manifest (0.2.0),
+    its first line is a sweep's header."""
+    path = output / name
+    if not path.exists():
+        return True
+    if not path.is_file():
+        return False
+    manifest = _manifest(output)
+    if manifest is not None:
+        return _sha256(path) in manifest["tables"].get(name, [])
+    try:
+        with open(path, "rb") as fh:
+            first = fh.readline().decode("utf-8", "replace").rstrip("\r\n")
+    except OSError:
+        return False
+    header = first.split(",")
+    return header[0] == "profile" and LEGACY_HEADERS[name] <= set(header)
 
 
 def _toml(v) -> str:
@@ -406,23 +558,63 @@ def collect(sweep: Sweep) -> pd.DataFrame:
     Raises SweepError naming the file if a packing file cannot be read or holds
     measurements out of range (``analysis.measurement_error``).
     """
+    from .storage import PackingFileError
+
     rows = []
-    for p, s in sweep.finished():
-        path = sweep.path(p, s)
-        try:
-            row = read_row(path, sweep.output)
-        except (OSError, KeyError, ValueError) as e:
-            raise SweepError(f"{path} is not a readable packing file ({e})") from None
-        why = measurement_error(row, p.N) if row.get("status") == "jammed" else None
-        if why:
-            raise SweepError(f"{path}: {why}; remove the file to run the jam again")
-        rows.append(row)
+    try:
+        for p, s, path in sweep.finished():
+            rows.append(verified_row(path, sweep.output, p.N))
+    except PackingFileError as e:
+        raise SweepError(f"{e}; remove the file to run the jam again") from None
     table = pd.DataFrame(rows, columns=COLUMNS)
-    _write_csv(table, sweep.output / "results.csv")
-    _write_csv(aggregate(table), sweep.output / "aggregate.csv")
+    tables = {"results.csv": _csv_bytes(table), "aggregate.csv": _csv_bytes(aggregate(table))}
     if sweep.pressure:
-        _write_csv(series_table(sweep), sweep.output / "pressure.csv")
+        tables["pressure.csv"] = _csv_bytes(series_table(sweep))
+    _write_tables(sweep.output, tables, list(table.file))
     return table
+
+
+def verified_row(path: Path, root: Path, N: int | None = None) -> dict:
+    """``read_row`` of a verified packing file; PackingFileError if it is damaged or holds
+    measurements out of range (``analysis.measurement_error``)."""
+    from .storage import PackingFileError
+
+    row = read_row(path, root)
+    why = (measurement_error(row, int(row["N"]) if N is None else N)
+           if row.get("status") == "jammed" else None)
+    if why:
+        raise PackingFileError(f"{path}: {why}")
+    return row
+
+
+def _csv_bytes(df: pd.DataFrame) -> bytes:
+    return df.to_csv(index=False).encode()
+
+
+def _write_tables(output: Path, tables: dict, files: list) -> None:
+    """Write the tables and the manifest that says they are the sweep's (atomically, the
+    manifest first: it keeps the previous digest of each table too, so that a sweep
+    killed between the two writes still owns its tables).  Refuses (SweepError) to
+    replace a table that a sweep did not write."""
+    import hashlib
+    import json
+
+    foreign = [name for name in tables if not _own_table(output, name)]
+    if foreign:
+        raise SweepError(f"{', '.join(foreign)} in {output} not written by a sweep "
+                         "(or edited since): move them away or use another output folder")
+    old = (_manifest(output) or {}).get("tables", {})
+    digests = {}
+    for name, data in tables.items():
+        new = hashlib.sha256(data).hexdigest()
+        previous = [d for d in old.get(name, []) if d != new][-1:]
+        if not previous and (output / name).is_file():      # a table of 0.2.0, owned
+            previous = [_sha256(output / name)]
+        digests[name] = previous + [new]
+    doc = json.dumps(dict(format=1, files=files, tables=digests), indent=1).encode()
+    atomic_write(output / MANIFEST, lambda tmp: tmp.write_bytes(doc))
+    for name, data in tables.items():
+        atomic_write(output / name, lambda tmp, data=data: tmp.write_bytes(data))
 
 
 def series_table(sweep: Sweep) -> pd.DataFrame:
@@ -432,8 +624,8 @@ def series_table(sweep: Sweep) -> pd.DataFrame:
     import json
 
     rows = []
-    for p, s in sweep.jobs():
-        path = sweep.series_path(p, s)
+    for p, s, packing in sweep.finished():
+        path = sweep.series_path(p, s, packing)
         if not path.exists():
             continue
         try:
@@ -467,13 +659,50 @@ def aggregate(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def load_results(folder: str | os.PathLike) -> Results:
-    """A sweep's tables, ``results.csv`` and ``aggregate.csv``, as DataFrames."""
+    """A sweep's tables, ``results.csv`` and ``aggregate.csv``, as DataFrames, checked
+    against the store: each row must be the row of its packing file (read with its digest
+    verified), the aggregate that of the rows, and the rows those of every packing file
+    the sweep recorded (its manifest; in a store of 0.2.0, every file in ``packings/``).
+
+    Raises SweepError naming the table and what does not match (a cut table, an edited
+    row, a damaged packing).
+    """
+    import io
+
+    from .storage import PackingFileError
+
     folder = Path(folder)
-    return Results(pd.read_csv(folder / "results.csv"), pd.read_csv(folder / "aggregate.csv"))
-
-
-def _write_csv(df: pd.DataFrame, path: Path) -> None:
-    atomic_write(path, lambda tmp: df.to_csv(tmp, index=False))
+    texts = {}
+    for name in ("results.csv", "aggregate.csv"):
+        try:
+            texts[name] = (folder / name).read_bytes()
+        except OSError as e:
+            raise SweepError(f"{folder / name} cannot be read ({e.strerror})") from None
+    try:
+        table = pd.read_csv(io.BytesIO(texts["results.csv"]))
+        files = [str(x) for x in table["file"]]
+    except (ValueError, KeyError) as e:
+        raise SweepError(f"{folder / 'results.csv'} is not a readable results table "
+                         f"({str(e).splitlines()[0][:160]})") from None
+    manifest = _manifest(folder)
+    if manifest is not None:
+        recorded = [str(x) for x in manifest["files"]]
+    else:
+        recorded = sorted(str(x.relative_to(folder)) for x in (folder / "packings").glob("*.h5"))
+    if sorted(files) != sorted(recorded):
+        raise SweepError(f"{folder / 'results.csv'} does not match the store: it has "
+                         f"{len(files)} rows for {len(recorded)} packing files; run the sweep "
+                         "again to rebuild it")
+    try:
+        rows = [verified_row(folder / name, folder) for name in files]
+    except PackingFileError as e:
+        raise SweepError(f"{folder / 'results.csv'} does not match the store ({e})") from None
+    rebuilt = pd.DataFrame(rows, columns=COLUMNS)
+    for name, df in (("results.csv", rebuilt), ("aggregate.csv", aggregate(rebuilt))):
+        if _csv_bytes(df) != texts[name]:
+            raise SweepError(f"{folder / name} does not match the packing files it lists "
+                             "(edited or damaged); run the sweep again to rebuild it")
+    return Results(table, pd.read_csv(io.BytesIO(texts["aggregate.csv"])))
 
 
 class Reporter(Protocol):
@@ -652,12 +881,15 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
     from dask.distributed import as_completed
 
     with store_lock(sweep.output), quiet_after_interrupt():
-        sweep.check_store()
+        sweep.check_tables()
+        damaged = sweep.check_store()
+        for message in damaged:
+            reporter.error(message)
         todo = sweep.pending()
         first = next(todo, None)
         pending = sum(1 for _ in sweep.pending())
         counts = dict(done=0, failed=0, errors=0, remaining=pending,
-                      skipped=sweep.n_jobs - pending)
+                      skipped=sweep.n_jobs - pending, damaged=len(damaged))
         if first is None:
             collect(sweep)
             return counts
@@ -670,8 +902,9 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
             def top_up():
                 """Keep IN_FLIGHT_PER_WORKER jams per worker submitted ahead."""
                 for p, s in itertools.islice(jobs, max(0, width() - len(running))):
-                    f = client.submit(run_one, p, s, sweep.path(p, s), sweep.params(p),
-                                      sweep.pressure, sweep.series_path(p, s),
+                    path = sweep.located(p, s) or sweep.path(p, s)
+                    f = client.submit(run_one, p, s, path, sweep.params(p),
+                                      sweep.pressure, sweep.series_path(p, s, path),
                                       pure=False, key=f"jam-{p.name}-seed{s}")
                     running.add(f)
                     done.add(f)

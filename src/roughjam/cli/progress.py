@@ -56,7 +56,10 @@ class SweepBar:
         self.bar.update()
 
     def error(self, message: str) -> None:
-        self.bar.write(f"roughjam sweep: {message}", file=sys.stderr)
+        if hasattr(self, "bar"):
+            self.bar.write(f"roughjam sweep: {message}", file=sys.stderr)
+        else:                   # before start: what the store check found
+            print(f"roughjam sweep: {message}", file=sys.stderr)
 
     def close(self) -> None:
         if hasattr(self, "bar"):

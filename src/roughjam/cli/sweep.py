@@ -45,6 +45,8 @@ def run(args) -> int:
               "run the same command to continue", file=sys.stderr)
         return 130
     print(f"roughjam sweep: {counts['done']} jammed, {counts['failed']} failed, "
-          f"{counts['errors']} raised, {counts['skipped']} already done; "
+          f"{counts['errors']} raised, {counts['skipped']} already done"
+          + (f", {counts['damaged']} damaged and run again" if counts.get("damaged") else "")
+          + "; "
           f"tables in {sweep.output}")
     return 0 if counts["errors"] == 0 else 1
