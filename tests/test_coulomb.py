@@ -352,3 +352,25 @@ def test_rough_options_do_not_apply_to_the_coulomb_model(args, word, capsys):
 def test_coulomb_options_need_the_coulomb_model(capsys):
     assert main(["jam", "--N", "16", "--k-t", "0.5"]) == 2
     assert "--k-t needs --model coulomb" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, value, word", [
+    ("--damping", "1e6", "damping must be below 2 m / dt"),
+    ("--damping-rot", "100", "damping_rot must be below m / dt"),
+    ("--dt", "5", "dt must be below sqrt(m / max(1, k_t))")])
+def test_coulomb_options_beyond_the_stable_range_are_one_line_before_any_jam(
+        option, value, word, tmp_path, capsys):
+    from roughjam.cli import main
+
+    out = tmp_path / "p.h5"
+    rc = main(["jam", "--model", "coulomb", "--N", "16", "-o", str(out), option, value])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and word in err and len(err.splitlines()) == 1
+    assert "Traceback" not in err and not out.exists()
+    f = tmp_path / "s.toml"
+    key = option.lstrip("-").replace("-", "_")
+    f.write_text(f'output = "out"\nsamples = 1\n[[grid]]\nmodel = "coulomb"\nmu = 0.5\n'
+                 f'{key} = {value}\nN = 16\n')
+    from roughjam.sweep import SweepError, load_sweep
+    with pytest.raises(SweepError, match=word.replace("(", r"\(").replace(")", r"\)")):
+        load_sweep(f)

@@ -190,6 +190,9 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     if params.minimiser not in allowed:
         checks.fail("minimiser", f"{' or '.join(map(repr, allowed))} for this model",
                     params.minimiser)
+    check_size = getattr(surface, "check_size", None)      # a model's stability limits
+    if check_size is not None:
+        check_size(params.radius_small)
     rad = params.radii()
     L = math.sqrt(math.pi * float(np.sum(rad**2)) / params.phi_start)
     reach = 2.0 * (2.0 * params.radius_large * (1.0 + surface.max_f)
@@ -326,8 +329,8 @@ def _outcome(ps: ProtocolState, system: System, params: JamParams, minimiser: st
         return "failed", f"step budget max_steps={params.max_steps} exhausted at phi={phi:.6f}"
     if event == SMALL_BOX:
         L = math.sqrt(math.pi * float(np.sum(system.radii**2)) / phi)
-        return "failed", (f"box_length {L:.4g} at phi={phi:.4f} is below "
-                          f"{system.min_box_length:.4g}, too small for N={params.N}")
+        return "failed", (f"box_length {float(L)!r} at phi={phi:.6f} is below "
+                          f"{float(system.min_box_length)!r}, too small for N={params.N}")
     if event == DPHI_MIN:
         return "failed", f"|dphi| fell below dphi_min={params.dphi_min:g} at phi={phi:.12f}"
     return "failed", (f"{minimiser} {Status(int(ps.status)).message} at phi={phi:.10f} "
