@@ -22,6 +22,7 @@ def test_cli_text_summary_shows_roughness_warning(capsys):
     assert "warning: roughness amplitude" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, word", [
     (["--n", "3"], "n must be"), (["--n", "0"], "n must be"), (["--eps", "0"], "eps must be"),
     (["--eps", "0.3"], "eps must be"), (["--mu", "-1"], "mu must be"),
@@ -40,6 +41,7 @@ def test_cli_bad_parameters_exit_2_without_file(args, word, tmp_path):
     assert not out.exists() and r.stdout == ""
 
 
+@pytest.mark.slow
 def test_cli_progress_is_silent_when_stderr_is_not_a_terminal(tmp_path):
     r = subprocess.run([sys.executable, "-m", "roughjam", "jam", "--N", "8", "--mu", "0",
                         "--json"], capture_output=True, text=True)
@@ -92,6 +94,7 @@ def test_progress_on_a_terminal_shows_elapsed_time_and_phi_on_its_gauge(monkeypa
     assert " s  phi 0.500000 [###########" in err and "|dphi| 5.0e-05  flips 2" in err
 
 
+@pytest.mark.slow
 def test_a_reader_that_goes_away_loses_no_packing(tmp_path):
     """``roughjam jam ... | head -1``: the packing is still written, without a traceback."""
     out = tmp_path / "p.h5"

@@ -18,6 +18,7 @@ import pandas as pd
 import pytest
 
 import roughjam as rj
+from helpers import run_cli
 from roughjam.storage import PackingFileError, file_digest
 from roughjam.sweep import load_sweep
 
@@ -93,6 +94,7 @@ def no_part_files(folder: Path) -> bool:
 # ------------------------------------------------------------------ one jam
 
 
+@pytest.mark.slow
 def test_jam_on_a_full_disk_prints_its_result_and_one_line(disk):
     mnt, _ = disk
     fill(mnt)
@@ -104,9 +106,10 @@ def test_jam_on_a_full_disk_prints_its_result_and_one_line(disk):
     assert not (mnt / "p.h5").exists() and no_part_files(mnt)
 
 
+@pytest.mark.slow
 def test_jam_into_a_folder_turned_read_only_mid_run(disk):
     mnt, read_only = disk
-    p = popen("jam", "--N", "128", "--n", "10000", "--mu", "1", "--eps", "0.01", "-o", mnt / "p.h5")
+    p = popen("jam", "--N", "512", "--n", "10000", "--mu", "1", "--eps", "0.01", "-o", mnt / "p.h5")
     assert wait_for(lambda: cpu_seconds(p.pid) > 4.0 or p.poll() is not None)   # well into the jam
     read_only()
     out, err = p.communicate(timeout=300)
@@ -115,6 +118,7 @@ def test_jam_into_a_folder_turned_read_only_mid_run(disk):
     assert not (mnt / "p.h5").exists()
 
 
+@pytest.mark.slow
 def test_a_trajectory_that_cannot_be_written_loses_no_result(disk, tmp_path):
     mnt, _ = disk
     fill(mnt)
@@ -129,10 +133,10 @@ def test_a_trajectory_that_cannot_be_written_loses_no_result(disk, tmp_path):
 def test_an_existing_file_is_never_overwritten_unasked(tmp_path):
     target = tmp_path / "notes.txt"
     target.write_text("someone's data")
-    r = roughjam("jam", "--N", "8", "--mu", "0", "-o", target, timeout=300)
+    r = run_cli("jam", "--N", "8", "--mu", "0", "-o", target, timeout=300)
     assert r.returncode == 2 and "--overwrite" in one_line(r.stderr)
     assert target.read_text() == "someone's data" and r.stdout == ""
-    r = roughjam("jam", "--N", "8", "--mu", "0", "-o", target, "--overwrite", timeout=300)
+    r = run_cli("jam", "--N", "8", "--mu", "0", "-o", target, "--overwrite", timeout=300)
     assert r.returncode == 0 and rj.load_packing(target).jammed
 
 
@@ -155,6 +159,7 @@ def sweep_file(tmp_path, out, samples=3, N=16, name="sweep.toml"):
     return f
 
 
+@pytest.mark.slow
 def test_sweep_on_a_full_disk_stops_at_the_first_fault_and_keeps_what_is_finished(disk, tmp_path):
     mnt, _ = disk
     f = sweep_file(tmp_path, mnt / "out", samples=6)
@@ -170,6 +175,7 @@ def test_sweep_on_a_full_disk_stops_at_the_first_fault_and_keeps_what_is_finishe
         assert rj.load_packing(path).status in ("jammed", "failed")
 
 
+@pytest.mark.slow
 def test_sweep_into_a_folder_turned_read_only_mid_run(disk, tmp_path):
     mnt, read_only = disk
     f = sweep_file(tmp_path, mnt / "out", samples=10, N=32)
@@ -229,6 +235,7 @@ def reference(tmp_path_factory):
     return root / "out"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("victim", ["client", "worker"])
 def test_kill_9_mid_sweep_then_restart_gives_the_uninterrupted_files(tmp_path, reference, victim):
     out = tmp_path / "out"
@@ -259,6 +266,7 @@ def test_kill_9_mid_sweep_then_restart_gives_the_uninterrupted_files(tmp_path, r
     assert len(table) == 8 and not table.duplicated(["mu", "seed"]).any()
 
 
+@pytest.mark.slow
 def test_repeated_points_are_merged_and_near_duplicates_kept_apart(tmp_path):
     text = SWEEP.format(out=tmp_path / "out", samples=1, N=8).replace(
         "mu = [0.0, 0.5]", "mu = [0.1, 0.1, 0.10, 0.1000000000000001]")
@@ -283,6 +291,7 @@ def test_file_names_give_back_the_exact_values():
     assert a.name == "n10000_mu0.1_eps0.1" and b.name != a.name and "1e-07" in c.name
 
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_store_is_refused(tmp_path):
     f = sweep_file(tmp_path, tmp_path / "out", samples=10, N=32)
     first = popen("sweep", f, "--workers", "1")
@@ -297,6 +306,7 @@ def test_a_second_sweep_on_the_same_store_is_refused(tmp_path):
         first.communicate(timeout=120)
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_a_large_sweep_exits_within_seconds_with_the_tables(tmp_path):
     f = sweep_file(tmp_path, tmp_path / "out", samples=100_000, N=16)
     p = popen("sweep", f, "--workers", "2")
@@ -343,7 +353,7 @@ def test_a_corrupted_packing_is_refused_naming_the_file(results, tmp_path):
     corrupt_f_n(victim)
     with pytest.raises(PackingFileError, match=victim.name):
         rj.load_packing(victim)
-    r = roughjam("figures", res, "-o", tmp_path / "figs")
+    r = run_cli("figures", res, "-o", tmp_path / "figs")
     assert r.returncode == 2 and victim.name in one_line(r.stderr)
     assert not list((tmp_path / "figs").glob("*.png"))
 
@@ -352,7 +362,7 @@ def test_a_truncated_packing_is_refused_naming_the_file(results, tmp_path):
     res = copy_of(results, tmp_path)
     victim = sorted((res / "packings").glob("*mu0.5*.h5"))[0]
     victim.write_bytes(victim.read_bytes()[:5000])
-    r = roughjam("figures", res, "-o", tmp_path / "figs")
+    r = run_cli("figures", res, "-o", tmp_path / "figs")
     assert r.returncode == 2 and victim.name in one_line(r.stderr)
     assert not list((tmp_path / "figs").glob("*"))       # nothing written before the refusal
 
@@ -370,10 +380,11 @@ def test_figures_on_a_malformed_results_table_is_one_line(results, tmp_path, tex
         table.to_csv(res / "results.csv", index=False)
     else:
         (res / "results.csv").write_text(text)
-    r = roughjam("figures", res, "-o", tmp_path / "figs")
+    r = run_cli("figures", res, "-o", tmp_path / "figs")
     assert r.returncode == 2 and word in one_line(r.stderr)
 
 
+@pytest.mark.slow
 def test_the_aggregate_refuses_an_out_of_range_measurement(results, tmp_path):
     res = copy_of(results, tmp_path)
     victim = sorted((res / "packings").glob("*mu0.5*.h5"))[0]
@@ -406,7 +417,7 @@ def closed_port() -> int:
     (["--N", str(10**20)], "N must be"),
     (["--eps", "1e-320"], "eps must be")])
 def test_absurd_jam_parameters_are_one_line_before_any_work(args, word, tmp_path):
-    r = roughjam("jam", *args, "-o", tmp_path / "p.h5", timeout=120)
+    r = run_cli("jam", *args, "-o", tmp_path / "p.h5", timeout=120)
     assert r.returncode == 2 and word in one_line(r.stderr)
     assert not list(tmp_path.iterdir()) and r.stdout == ""
 
@@ -422,7 +433,7 @@ def test_absurd_jam_parameters_are_one_line_before_any_work(args, word, tmp_path
 def test_absurd_sweeps_are_one_line_before_any_work(tmp_path, text, word):
     f = tmp_path / "s.toml"
     f.write_text(text.format(out=tmp_path / "out", samples=1, N=16))
-    r = roughjam("sweep", f, timeout=120)
+    r = run_cli("sweep", f, timeout=120)
     assert r.returncode == 2 and word in one_line(r.stderr)
     assert not list((tmp_path / "out").glob("packings/*.h5"))
 
@@ -430,10 +441,11 @@ def test_absurd_sweeps_are_one_line_before_any_work(tmp_path, text, word):
 def test_a_sweep_file_that_is_not_utf8_is_one_line(tmp_path):
     f = tmp_path / "s.toml"
     f.write_bytes(SWEEP.format(out=tmp_path / "out", samples=1, N=16).encode() + b"# \xff\xfe\n")
-    r = roughjam("sweep", f, timeout=120)
+    r = run_cli("sweep", f, timeout=120)
     assert r.returncode == 2 and "not UTF-8" in one_line(r.stderr)
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_one_line_after_a_bounded_wait(tmp_path):
     f = sweep_file(tmp_path, tmp_path / "out", samples=1)
     address = f"tcp://127.0.0.1:{closed_port()}"
@@ -443,6 +455,7 @@ def test_an_unreachable_scheduler_is_one_line_after_a_bounded_wait(tmp_path):
     assert time.monotonic() - t < 60
 
 
+@pytest.mark.slow
 def test_a_tls_scheduler_without_certificates_is_one_line(tmp_path):
     f = sweep_file(tmp_path, tmp_path / "out", samples=1)
     r = roughjam("sweep", f, "--scheduler", f"tls://127.0.0.1:{closed_port()}",
@@ -452,7 +465,7 @@ def test_a_tls_scheduler_without_certificates_is_one_line(tmp_path):
 
 def test_draw_refuses_an_absurd_resolution(results, tmp_path):
     packing = sorted((results / "packings").glob("*.h5"))[0]
-    r = roughjam("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)
+    r = run_cli("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)
     assert r.returncode == 2 and "--dpi must be" in one_line(r.stderr)
 
 

@@ -82,6 +82,7 @@ for surface in (rj.smooth_disks(), rj.TriangleSurface(n=10000, mu=1.0, eps=0.1),
 """
 
 
+@pytest.mark.slow
 def test_the_parallel_engine_gives_the_same_bits_on_one_and_on_two_threads():
     """Minimisations above the threshold (lowered to N = 64) in processes with
     NUMBA_NUM_THREADS = 1 and 2: the same states, iteration counts and energies."""

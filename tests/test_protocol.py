@@ -293,6 +293,7 @@ for minimiser in ("fire", "lbfgs"):
 """
 
 
+@pytest.mark.slow
 def test_a_jam_is_the_same_compiled_afresh_or_loaded_from_the_cache(tmp_path):
     """Bit for bit: compiled code must not depend on what was compiled beside it (a
     reassociating reduction did, so a seed's packing changed once the cache was warm;

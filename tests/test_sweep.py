@@ -34,6 +34,7 @@ def roughjam(*args, **kw):
                           capture_output=True, text=True, **kw)
 
 
+@pytest.mark.slow
 def test_sweep_on_a_real_dask_scheduler_matches_direct_jams(tmp_path):
     sched_file = tmp_path / "scheduler.json"
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
@@ -74,6 +75,7 @@ def test_sweep_on_a_real_dask_scheduler_matches_direct_jams(tmp_path):
     assert len(agg) == 2 and (agg.jammed == 2).all()
 
 
+@pytest.mark.slow
 def test_killed_sweep_restarts_and_finishes_each_jam_once(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=6, N=32))
@@ -103,6 +105,7 @@ def test_killed_sweep_restarts_and_finishes_each_jam_once(tmp_path):
     assert (table.status == "jammed").all()
 
 
+@pytest.mark.slow
 def test_added_points_run_alone(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
@@ -135,7 +138,7 @@ BAD = [
 def test_bad_sweep_files_fail_before_any_jam(tmp_path, text, message):
     out = tmp_path / "out"
     f = write(tmp_path, text.format(out=out, samples=2, N=16))
-    r = roughjam("sweep", f, timeout=120)
+    r = run_cli("sweep", f, timeout=120)
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in r.stderr
@@ -146,7 +149,7 @@ def test_unwritable_output_folder_fails(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     f = write(tmp_path, TINY.format(out=blocker / "sub", samples=1, N=16))
-    r = roughjam("sweep", f, timeout=120)
+    r = run_cli("sweep", f, timeout=120)
     assert r.returncode == 2 and "output folder" in r.stderr
 
 
@@ -166,6 +169,7 @@ max_f = 0.1
         load_sweep(write(tmp_path, "samples = 1\n[[grid]]\nn = 2\n"))
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_and_keeps_finished_jams(tmp_path):
     out = tmp_path / "out"
     # enough work (24 jams of about a second) that the sweep cannot end before the signal
@@ -240,6 +244,7 @@ def test_ctrl_c_while_dask_waits_logs_nothing(caplog):
         signal.signal(signal.SIGINT, inherited)
 
 
+@pytest.mark.slow
 def test_a_store_made_with_another_protocol_is_refused(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
@@ -257,6 +262,7 @@ def test_a_store_made_with_another_protocol_is_refused(tmp_path):
     assert r.returncode == 0 and "2 jammed, 0 failed, 0 raised, 2 already done" in r.stdout
 
 
+@pytest.mark.slow
 def test_an_unreadable_packing_file_in_the_store_is_set_aside_and_run_again(tmp_path):
     out = tmp_path / "out"
     f = write(tmp_path, TINY.format(out=out, samples=1, N=16))
@@ -286,8 +292,10 @@ N = 16
 """
 
 
+@pytest.mark.slow
 def test_a_sweep_mixes_profiles_in_one_store(tmp_path):
     import roughjam as rj
+from helpers import run_cli
 
     f = write(tmp_path, SINE.format(out=tmp_path / "out"))
     sweep = load_sweep(f)
@@ -318,6 +326,7 @@ N = 16
 """
 
 
+@pytest.mark.slow
 def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
     import roughjam as rj
     from roughjam.coulomb import CoulombModel
@@ -334,6 +343,7 @@ def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
     assert len(agg) == 3 and (agg.jammed == 1).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extra, message", [
     ('model = "granular"\n', "grid[0].model must be 'rough' or 'coulomb'"),
     ('eps = 0.1\n', "unknown key grid[0].eps for profile 'coulomb'")])
@@ -353,6 +363,7 @@ p = [1e-4, 1e-3]
 """
 
 
+@pytest.mark.slow
 def test_a_sweep_writes_pressure_series_equal_to_compress_and_resumes_them(tmp_path):
     from roughjam.pressure import compress
     from roughjam.surfaces import TriangleSurface
@@ -378,6 +389,7 @@ def test_a_sweep_writes_pressure_series_equal_to_compress_and_resumes_them(tmp_p
     assert len(pd.read_csv(out / "pressure.csv")) == 4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extra, message", [
     ("rtol = 0.01\n", "pressure.p is required"),
     ('p = "1e-3:1e-5"\n', "pressure.p must be"),
