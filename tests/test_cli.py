@@ -9,7 +9,7 @@ import pytest
 
 from helpers import run_cli
 
-COMMANDS = ("jam", "sweep", "figures", "draw", "export", "pressure")
+COMMANDS = ("jam", "sweep", "figures", "draw", "export", "pressure", "compile")
 
 
 def test_no_command_prints_the_usage_and_every_command():

@@ -68,13 +68,17 @@ def test_cli_jams_a_sine_profile(tmp_path, capsys):
     assert main(["jam", "--profile", "sine", "--N", "16", "--n", "100", "--mu", "1", "--json",
                  "-o", str(out)]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["profile"] == "sine" and s["n_mobilised"] == 0 and "eps" not in s
-    assert load_packing(out).surface.profile == "sine"
+    assert s["model"] == "sine" and s["n_mobilised"] == 0 and "eps" not in s
+    assert load_packing(out).surface.key == "sine"
 
 
 @pytest.mark.parametrize("args, word", [
-    (["--profile", "square"], "profile must be one of"),
-    (["--profile", "sine", "--eps", "0.1"], "--eps is not a parameter of profile 'sine'")])
+    (["--profile", "square"], "--profile: invalid choice"),
+    (["--model", "square"], "--model must be one of triangle, sine, coulomb"),
+    (["--model", "sine", "--profile", "triangle"], "name two models"),
+    (["--model", "coulomb", "--eps", "0.1"], "--eps is not a parameter of model 'coulomb'"),
+    (["--k-t", "2"], "--k-t is not a parameter of model 'triangle'"),
+    (["--profile", "sine", "--eps", "0.1"], "--eps is not a parameter of model 'sine'")])
 def test_cli_bad_profile_exits_2(args, word, capsys):
     assert main(["jam", "--N", "8", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -291,7 +291,7 @@ def test_packing_file_round_trips(small, tmp_path):
     assert loaded.analysis.measurements == small.analysis.measurements
     assert np.array_equal(loaded.analysis.contacts.f_t, small.analysis.contacts.f_t)
     with h5py.File(path) as f:
-        assert f.attrs["profile"] == "coulomb" and f["tangential/xi"].dtype == np.float64
+        assert f.attrs["model"] == "coulomb" and f["tangential/xi"].dtype == np.float64
         assert "contacts/xi" in f and "contacts/mobilised" in f
 
 
@@ -300,7 +300,7 @@ def test_command_line_jams_a_coulomb_packing(tmp_path, capsys):
     assert main(["jam", "--model", "coulomb", "--mu", "1", "--N", "16", "--seed", "3",
                  "-o", str(out), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["profile"] == "coulomb" and s["status"] == "jammed" and s["mu"] == 1.0
+    assert s["model"] == "coulomb" and s["status"] == "jammed" and s["mu"] == 1.0
     assert s["md_steps"] > 0
     assert load_packing(out).config.state
 
@@ -337,12 +337,12 @@ def test_state_must_belong_to_pairs_in_range():
 def test_text_summary_names_the_model_and_its_measurements(small):
     from roughjam.cli.jam import text_summary
     text = text_summary(dict(small.summary(), surface=small.surface.to_attrs()))
-    assert text.startswith("roughjam jam: N=16 profile=coulomb mu=1") and "phi_J = " in text
+    assert text.startswith("roughjam jam: N=16 model=coulomb mu=1") and "phi_J = " in text
     assert "damped-MD steps" in text and "jammed" in text.splitlines()[0]
 
 
-@pytest.mark.parametrize("args, word", [(["--n", "10"], "--n does not apply"),
-                                        (["--eps", "0.1"], "--eps does not apply"),
+@pytest.mark.parametrize("args, word", [(["--n", "10"], "--n is not a parameter of model 'coulomb'"),
+                                        (["--eps", "0.1"], "--eps is not a parameter"),
                                         (["--minimiser", "lbfgs"], "minimiser must be 'fire' for this model")])
 def test_rough_options_do_not_apply_to_the_coulomb_model(args, word, capsys):
     assert main(["jam", "--model", "coulomb", "--N", "16", *args]) == 2
@@ -351,7 +351,7 @@ def test_rough_options_do_not_apply_to_the_coulomb_model(args, word, capsys):
 
 def test_coulomb_options_need_the_coulomb_model(capsys):
     assert main(["jam", "--N", "16", "--k-t", "0.5"]) == 2
-    assert "--k-t needs --model coulomb" in capsys.readouterr().err
+    assert "--k-t is not a parameter of model 'triangle'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("option, value, word", [

@@ -269,7 +269,7 @@ def test_a_sine_packing_exports_with_its_profile(tmp_path):
         log = f[0].log
     assert log["roughjam/profile_id"][0] == 1 and "roughjam/eps" not in log
     a = ase.io.read(export(p, tmp_path / "s.xyz"))
-    assert a.info["profile"] == "sine" and a.info["n"] == 100
+    assert a.info["model"] == "sine" and a.info["n"] == 100
 
 
 def test_every_without_a_trajectory_is_refused(capsys):

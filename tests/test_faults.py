@@ -190,7 +190,9 @@ def test_sweep_into_a_folder_turned_read_only_mid_run(disk, tmp_path):
 
 
 def same_packing(a: Path, b: Path) -> None:
-    """Every dataset and attribute equal, bit for bit, but the wall time."""
+    """Every dataset and attribute equal, bit for bit, but the wall time (and the digest,
+    which covers it); each file passes its digest."""
+    rj.load_packing(a), rj.load_packing(b)
     with h5py.File(a) as fa, h5py.File(b) as fb:
         names = []
         fa.visit(names.append)
@@ -201,8 +203,8 @@ def same_packing(a: Path, b: Path) -> None:
             if isinstance(fa[name], h5py.Dataset):
                 assert fa[name].dtype == fb[name].dtype
                 assert fa[name][()].tobytes() == fb[name][()].tobytes(), name
-        keys = set(fa.attrs) - {"wall_time"}
-        assert keys == set(fb.attrs) - {"wall_time"}
+        keys = set(fa.attrs) - {"wall_time", "sha256"}
+        assert keys == set(fb.attrs) - {"wall_time", "sha256"}
         for k in keys:
             assert np.array_equal(fa.attrs[k], fb.attrs[k]), k
 

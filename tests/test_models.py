@@ -27,7 +27,7 @@ def coulomb_file(tmp_path_factory):
 def test_the_registry_holds_every_model_under_its_file_name():
     assert [type(m) for m in EVERY] == list(models.MODELS.values())
     for m in EVERY:
-        assert models.model_class(m.profile) is type(m)
+        assert models.model_class(m.key) is type(m)
         assert models.from_attrs(m.to_attrs()) == m
         assert set(m.CAPABILITIES) <= set(models.CAPABILITY)
         assert m.RELAXATIONS
@@ -43,12 +43,12 @@ def test_a_missing_capability_is_one_line_naming_the_models_that_have_it():
     models.require(EVERY[0], "mechanics")
 
 
-@pytest.mark.parametrize("model", EVERY, ids=lambda m: m.profile)
+@pytest.mark.parametrize("model", EVERY, ids=lambda m: m.key)
 def test_every_model_gives_its_contacts_and_analysis(model):
     p = rj.jam(model, rj.JamParams(N=16), seed=1)
     assert p.jammed
-    ct = model.contacts(p.config)
-    a = model.analyse(p.config)
+    ct = models.contacts(model, p.config)
+    a = models.analyse(model, p.config)
     np.testing.assert_array_equal(ct.i, a.contacts.i)
     np.testing.assert_array_equal(ct.f_n, a.contacts.f_n)
     assert a.measurements.n_contacts == p.analysis.measurements.n_contacts

@@ -153,17 +153,17 @@ def test_cli_figures(sweep, tmp_path, capsys):
 def test_sine_points_get_curves_of_their_own_in_fig3(sweep):
     _, table, _ = sweep
     p = jam(SineSurface(n=100, mu=1.0), JamParams(N=16), 0)
-    rows = pd.concat([table.assign(profile="triangle"), pd.DataFrame([dict(p.summary())])])
+    rows = pd.concat([table.assign(model="triangle"), pd.DataFrame([dict(p.summary())])])
     fig, _ = figure3(rows[rows.status == "jammed"])
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert "sine, $n = 100$" in labels and "$n = 10$" in labels and "$n = 10000$" in labels
 
 
-def test_a_results_table_without_a_profile_column_is_read_as_triangles(sweep, tmp_path):
-    table = sweep[1].drop(columns=["profile"])
+def test_a_results_table_without_a_model_column_is_read_as_triangles(sweep, tmp_path):
+    table = sweep[1].drop(columns=["model"])
     table.to_csv(tmp_path / "results.csv", index=False)
     rows = jammed_rows(tmp_path)
-    assert len(rows) == len(table) - 1 and (rows.profile == "triangle").all()
+    assert len(rows) == len(table) - 1 and (rows.model == "triangle").all()
 
 
 def test_the_coulomb_baseline_joins_figs_3_4_and_5d(sweep, tmp_path):
@@ -201,7 +201,7 @@ def test_figures_from_several_folders_unite_their_rows(sweep, tmp_path, capsys, 
     from roughjam.plots import union_rows
     df = union_rows([res, coulomb])
     assert len(df) == len(jammed_rows(res)) + 1
-    assert (coulomb / "packings/c.h5").samefile(df[df.profile == "coulomb"].file.iloc[0])
+    assert (coulomb / "packings/c.h5").samefile(df[df.model == "coulomb"].file.iloc[0])
     monkeypatch.chdir(tmp_path)                 # folders given as relative paths
     assert main(["figures", "rough", "coulomb", "-o", "figs"]) == 0
     printed = capsys.readouterr()

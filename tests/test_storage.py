@@ -77,7 +77,7 @@ def test_a_sine_packing_round_trips(tmp_path):
     assert loaded.surface == p.surface and isinstance(loaded.surface, SineSurface)
     assert loaded.analysis.measurements == p.analysis.measurements
     with h5py.File(tmp_path / "p.h5") as f:
-        assert f.attrs["profile"] == "sine" and "eps" not in f.attrs
+        assert f.attrs["model"] == "sine" and "eps" not in f.attrs
 
 
 def test_work_counts_are_stored_apart(packing, tmp_path):

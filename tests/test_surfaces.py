@@ -130,8 +130,10 @@ def test_the_compiled_dispatch_gives_the_surface_profile(s):
 @pytest.mark.parametrize("s", SURFACES, ids=str)
 def test_surface_round_trips_through_file_attributes(s):
     attrs = s.to_attrs()
-    assert attrs["profile"] == s.profile and from_attrs(attrs) == s
-    assert set(attrs) == {"profile", *type(s).FIELDS}
+    assert attrs["model"] == s.key and from_attrs(attrs) == s
+    assert set(attrs) == {"model", *type(s).FIELDS}
+    legacy = dict(attrs, profile=attrs.pop("model"))      # a file of 0.2.0
+    assert from_attrs(legacy) == s
 
 
 def test_file_attributes_without_a_profile_are_a_triangle():

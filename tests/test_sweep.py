@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from helpers import run_cli
 from roughjam.protocol import jam
 from roughjam.sweep import SweepError, load_sweep
 
@@ -120,7 +121,10 @@ BAD = [
     ("bogus = 1\n" + TINY, "unknown key bogus"),
     (TINY + "foo = 2\n", "unknown key grid[0].foo"),
     (TINY + 'profile = "square"\n', "grid[0].profile must be one of 'triangle', 'sine'"),
-    (TINY + 'profile = "sine"\n', "unknown key grid[0].eps for profile 'sine'"),
+    (TINY + 'profile = "sine"\n', "unknown key grid[0].eps for model 'sine'"),
+    (TINY + 'model = "sine"\n', "unknown key grid[0].eps for model 'sine'"),
+    (TINY + 'model = "square"\n', "grid[0].model must be one of 'triangle', 'sine', 'coulomb'"),
+    (TINY + 'model = "sine"\nprofile = "triangle"\n', "name two models"),
     (TINY.replace("mu = [0.0, 0.5]", 'mu = "high"'), "grid[0].mu must be a number"),
     (TINY.replace("n = [10000]", "n = [11]"), "n must be an even integer"),
     (TINY.replace("mu = [0.0, 0.5]", "mu = [-0.5]"), "mu must be"),
@@ -295,18 +299,17 @@ N = 16
 @pytest.mark.slow
 def test_a_sweep_mixes_profiles_in_one_store(tmp_path):
     import roughjam as rj
-from helpers import run_cli
 
     f = write(tmp_path, SINE.format(out=tmp_path / "out"))
     sweep = load_sweep(f)
-    assert [p.surface.profile for p in sweep.points] == ["triangle", "sine", "sine"]
+    assert [p.surface.key for p in sweep.points] == ["triangle", "sine", "sine"]
     assert len({sweep.path(p, 0) for p in sweep.points}) == 3
     r = roughjam("sweep", f, "--workers", "1", timeout=600)
     assert r.returncode == 0, r.stderr
     results, agg = rj.load_results(tmp_path / "out")
-    assert sorted(results.profile) == ["sine", "sine", "triangle"]
-    assert results[results.profile == "sine"].eps.isna().all()
-    assert (results[results.profile == "sine"].n_mobilised == 0).all()
+    assert sorted(results.model) == ["sine", "sine", "triangle"]
+    assert results[results.model == "sine"].eps.isna().all()
+    assert (results[results.model == "sine"].n_mobilised == 0).all()
     assert len(agg) == 3 and (agg.jammed == 1).all()
     assert set(results.minimiser) == {"fire"} and (results.fire_steps > 0).all()
 
@@ -337,7 +340,7 @@ def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
     r = roughjam("sweep", f, "--workers", "1", timeout=600)
     assert r.returncode == 0, r.stderr
     results, agg = rj.load_results(tmp_path / "out")
-    coulomb = results[results.profile == "coulomb"]
+    coulomb = results[results.model == "coulomb"]
     assert len(coulomb) == 2 and (coulomb.md_steps > 0).all() and (coulomb.fire_steps == 0).all()
     assert (coulomb.k_t == 1.0).all() and coulomb.eps.isna().all()
     assert len(agg) == 3 and (agg.jammed == 1).all()
@@ -346,7 +349,7 @@ def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("extra, message", [
     ('model = "granular"\n', "grid[0].model must be 'rough' or 'coulomb'"),
-    ('eps = 0.1\n', "unknown key grid[0].eps for profile 'coulomb'")])
+    ('eps = 0.1\n', "unknown key grid[0].eps for model 'coulomb'")])
 def test_bad_coulomb_grids_are_one_line(tmp_path, extra, message):
     text = COULOMB.format(out=tmp_path / "out").replace('model = "coulomb"\n',
                                                         'model = "coulomb"\n' + extra, 1)
@@ -407,7 +410,7 @@ def test_bad_pressure_tables_are_one_line(tmp_path, extra, message):
 
 def test_pressure_series_of_coulomb_points_are_refused(tmp_path):
     f = write(tmp_path, COULOMB.format(out=tmp_path / "out") + "[pressure]\np = 1e-3\n")
-    with pytest.raises(SweepError, match="pressure series need rough surfaces"):
+    with pytest.raises(SweepError, match="the coulomb model does not support pressure"):
         load_sweep(f)
 
 
@@ -556,13 +559,18 @@ def test_a_store_of_version_0_2_0_keeps_resuming(store):
     for p, s in store.jobs():
         old = store.legacy_path(p, s)
         store.path(p, s).rename(old)
-        with h5py.File(old, "r+") as f:
+        with h5py.File(old, "r+") as f:            # 0.2.0: no digest, the model as profile
             del f.attrs["sha256"]
+            f.attrs["profile"] = f.attrs["model"]
+            del f.attrs["model"]
     (out / MANIFEST).unlink()
     table = pd.read_csv(out / "results.csv")
     table["file"] = [f.replace(f"_{p}_seed", "_seed") for f, p in
                      zip(table.file, [store.points[0].key, store.points[1].key] * 2)]
-    table.drop(columns=["md_steps"]).to_csv(out / "results.csv", index=False)   # 0.2.0's columns
+    legacy = {"model": "profile"}                                               # 0.2.0's columns
+    table.drop(columns=["md_steps"]).rename(columns=legacy).to_csv(out / "results.csv", index=False)
+    aggregate = pd.read_csv(out / "aggregate.csv").rename(columns=legacy)
+    aggregate.to_csv(out / "aggregate.csv", index=False)
     assert list(store.pending()) == [] and store.check_store() == []
     store.check_tables()
     assert len(collect(store)) == 4 and (out / MANIFEST).exists()

@@ -81,7 +81,7 @@ class CoulombModel:
     mobilised_tol -- a contact is mobilised when |f_t| >= mu f_n (1 - mobilised_tol)
     """
 
-    mu: float
+    mu: float = 1.0
     k_t: float = 1.0
     damping: float = 0.05
     damping_rot: float = 0.05
@@ -93,10 +93,21 @@ class CoulombModel:
     skin: float = 0.1
     mobilised_tol: float = 1e-6
 
-    profile: ClassVar[str] = "coulomb"
+    key: ClassVar[str] = "coulomb"
+    TITLE: ClassVar[str] = "Coulomb"
+    BASELINE: ClassVar[bool] = True          # a contact law: dashed beside the rough curves
     RELAXATIONS: ClassVar[tuple] = ("fire",)    # the protocol's choice; it relaxes by damped MD
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory"})
     REQUIRED: ClassVar[tuple] = ("mu",)         # a sweep grid may leave the others at defaults
+    HELP: ClassVar[dict] = {
+        "mu": "friction coefficient", "k_t": "k_t / k_n",
+        "damping": "viscous damping b of the translations",
+        "damping_rot": "damping b_r of the rotations (torque -b_r R_i^2 omega_i)",
+        "local_damping": "Cundall's local damping alpha in [0, 1)", "dt": "MD time step",
+        "ke_tol": "a relaxation converges when max_i of the kinetic energy is below this",
+        "min_md_steps": "steps of a relaxation before ke_tol is tested",
+        "max_md_steps": "step cap of one relaxation", "skin": "Verlet skin / smallest radius",
+        "mobilised_tol": "|f_t| >= mu f_n (1 - mobilised_tol) counts as mobilised"}
     FIELDS: ClassVar[dict] = {"mu": float, "k_t": float, "damping": float, "damping_rot": float,
                               "local_damping": float, "dt": float, "ke_tol": float,
                               "min_md_steps": int, "max_md_steps": int, "skin": float,
@@ -161,27 +172,15 @@ class CoulombModel:
                 f"_b{checks.token(self.damping)}")
 
     def to_attrs(self) -> dict:
-        """The model's parameters with ``profile = "coulomb"`` (summaries, file attributes)."""
-        return dict(profile=self.profile, **asdict(self))
+        """The model's parameters with ``model = "coulomb"`` (summaries, file attributes)."""
+        return dict(model=self.key, **asdict(self))
 
     @classmethod
     def from_attrs(cls, attrs) -> "CoulombModel":
         """The model of file attributes (a mapping with at least this class's fields)."""
         return cls(**{f.name: _plain(attrs[f.name]) for f in fields(cls)})
 
-    def engine(self, config: Configuration, params, fire=None, lbfgs=None):
-        """(state, minimiser) for ``protocol.jam``: a CoulombWorkspace and DampedMD (FIRE's
-        and L-BFGS's parameters do not apply)."""
-        if params.minimiser not in self.RELAXATIONS:
-            raise ValueError(f"minimiser must be 'fire' for the coulomb model, which relaxes "
-                             f"by damped MD (got {params.minimiser!r})")
-        return CoulombWorkspace(config, self), DampedMD()
 
-    def contacts(self, config: Configuration) -> "CoulombContacts":
-        return contacts(config, self)
-
-    def analyse(self, config: Configuration, rattler_threshold: int = 2) -> Analysis:
-        return analyse(config, self, rattler_threshold)
 
 
 def _plain(v):
@@ -840,3 +839,12 @@ class DampedMD:
                  confirm: bool | None = None) -> MinimiseResult:
         r = system.minimise(surface, floor)
         return MinimiseResult(Status(r.status), 0, 0, r.energy, r.max_residual, r.iterations)
+
+
+def engine(model: CoulombModel, config: Configuration, params, fire=None, lbfgs=None):
+    """(state, minimiser) for ``protocol.jam``: a CoulombWorkspace and DampedMD (FIRE's
+    and L-BFGS's parameters do not apply)."""
+    if params.minimiser not in model.RELAXATIONS:
+        raise ValueError(f"minimiser must be 'fire' for the coulomb model, which relaxes "
+                         f"by damped MD (got {params.minimiser!r})")
+    return CoulombWorkspace(config, model), DampedMD()

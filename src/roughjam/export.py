@@ -55,13 +55,15 @@ def surface_record(surface) -> dict:
     from .models import model_id
 
     attrs = surface.to_attrs()
-    attrs.pop("profile")
+    attrs.pop("model")
     return dict(attrs, max_f=float(surface.max_f), profile_id=model_id(surface))
 
 
 def current_contacts(config: Configuration, surface):
     """The contacts of a configuration (the model's ``contacts``)."""
-    return surface.contacts(config)
+    from .models import contacts
+
+    return contacts(surface, config)
 
 
 # ---------------------------------------------------------------- GSD
@@ -155,7 +157,7 @@ def xyz_atoms(packing: Packing):
     atoms.new_array("rattler", rattler.astype(bool))
     atoms.info.update(packing_log(packing))
     atoms.info["status"] = packing.status
-    atoms.info["profile"] = packing.surface.profile
+    atoms.info["model"] = packing.surface.key
     return atoms
 
 

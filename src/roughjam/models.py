@@ -1,33 +1,108 @@
-"""The interaction models: one table, name -> class, that every path asks.
+"""The interaction models: one table, name -> model, that every path asks.
 
-A model is a frozen dataclass of its parameters that also says what it is and what it
-can do; nothing outside the models branches on a model's name:
+A model is a frozen dataclass of its parameters that says what it is and what it can do
+(plain data, so that the classes sit below the engine):
 
-    profile       -- its stable name ("triangle", "sine", "coulomb"): the word for the model
-                     on the command line, in sweep files, packing files and results tables
-    FIELDS        -- its parameters and their types; REQUIRED those without a default
+    key           -- its stable name ("triangle", "sine", "coulomb"): the word for the model
+                     on the command line (--model), in sweep files (model = ...), packing
+                     files (the attribute model) and results tables (the column model)
+    FIELDS        -- its parameters and their types; REQUIRED those a sweep grid must list
+    TITLE         -- its name in legends; BASELINE: drawn as a baseline (dashed) beside
+                     the surface models' curves in the paper's figures
+    HELP          -- a few words per parameter, for the command line's help
     RELAXATIONS   -- the ``JamParams.minimiser`` values it accepts
     CAPABILITIES  -- what else it supports, of ``CAPABILITY``
-    engine(config, params, fire, lbfgs) -> (state, minimiser) for ``protocol.jam``
-    contacts(config), analyse(config, rattler_threshold)
     to_attrs(), from_attrs(attrs)
 
-``docs/adding-a-model.md`` lists the files a new model touches.
+and ``PLUGS`` joins each class to the code that runs it (``Plug``): its engine, contacts,
+analysis and any state of its own in packing files.  Nothing outside this module and the
+models' own modules branches on a model; ``docs/adding-a-model.md`` lists the files a new
+model touches.
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
 
+from . import coulomb
+from .analysis import analyse as rough_analyse
 from .coulomb import CoulombModel
+from .minimisers import make_minimiser
+from .model import contacts as rough_contacts
 from .surfaces import SineSurface, TriangleSurface
+from .system import System
 
 # what a model may declare: files for viewers, trajectories, the Hessian and moduli,
 # compression to target pressures (which needs the Hessian's moduli)
 CAPABILITY = {"export": "export to GSD and XYZ", "trajectory": "trajectories (--trajectory)",
               "mechanics": "the Hessian, modes and moduli", "pressure": "pressure series"}
 
-MODELS: dict[str, type] = {cls.profile: cls for cls in (TriangleSurface, SineSurface,
-                                                        CoulombModel)}
+
+
+@dataclass(frozen=True)
+class Plug:
+    """The code that runs a model (each called with the model first):
+
+    engine(model, config, params, fire, lbfgs) -> (state, minimiser) for ``protocol.jam``
+    contacts(model, config) -> its contacts (i, j, f_n, f_t, mobilised, ...)
+    analyse(model, config, rattler_threshold) -> ``analysis.Analysis``
+    write_state(model, f, config, dataset), read_state(model, f, config) -> Configuration:
+        what a configuration of the model holds beyond centres, angles and radii (the
+        Coulomb model's tangential springs), in and out of a packing file
+    """
+
+    engine: Callable
+    contacts: Callable
+    analyse: Callable
+    write_state: Callable
+    read_state: Callable
+
+
+def _system(model, config, params, fire, lbfgs):
+    """A rough surface's engine: ``params.minimiser`` on a System."""
+    return System(config, model, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
+
+
+ROUGH = Plug(engine=_system,
+             contacts=lambda model, config: rough_contacts(config, model),
+             analyse=lambda model, config, t: rough_analyse(config, model, t),
+             write_state=lambda model, f, config, dataset: None,
+             read_state=lambda model, f, config: config)
+COULOMB = Plug(engine=coulomb.engine,
+               contacts=lambda model, config: coulomb.contacts(config, model),
+               analyse=lambda model, config, t: coulomb.analyse(config, model, t),
+               write_state=lambda model, f, config, dataset: coulomb.write_state(f, config,
+                                                                                 dataset),
+               read_state=lambda model, f, config: coulomb.read_state(f, config))
+
+PLUGS: dict[type, Plug] = {TriangleSurface: ROUGH, SineSurface: ROUGH, CoulombModel: COULOMB}
+MODELS: dict[str, type] = {cls.key: cls for cls in PLUGS}
+DEFAULT = TriangleSurface.key       # the paper's model, where none is named
+LEGACY = "rough"                    # 0.2.0's word for a rough surface (its profile named apart)
+
+
+def plug(model) -> Plug:
+    """The code of ``model`` (an instance of a registered class); TypeError otherwise."""
+    try:
+        return PLUGS[type(model)]
+    except (KeyError, TypeError):
+        raise TypeError(f"model must be one of the models {', '.join(MODELS)} "
+                        f"(got {type(model).__name__} {model!r})"[:300]) from None
+
+
+def engine(model, config, params, fire, lbfgs):
+    """(state, minimiser) of a jam of ``model`` (``Plug.engine``)."""
+    return plug(model).engine(model, config, params, fire, lbfgs)
+
+
+def contacts(model, config):
+    """The contacts of ``config`` under ``model`` (``Plug.contacts``)."""
+    return plug(model).contacts(model, config)
+
+
+def analyse(model, config, rattler_threshold: int = 2):
+    """Rattlers removed and the measurements of ``config`` (``Plug.analyse``)."""
+    return plug(model).analyse(model, config, rattler_threshold)
 
 
 class ModelError(ValueError):
@@ -43,7 +118,7 @@ def model_class(name: str) -> type:
 
 def model_id(model) -> int:
     """The model's index in ``MODELS`` (0 triangle, 1 sine, 2 coulomb), for numeric logs."""
-    return list(MODELS).index(model.profile)
+    return list(MODELS).index(model.key)
 
 
 def require(model, capability: str) -> None:
@@ -52,11 +127,12 @@ def require(model, capability: str) -> None:
         raise ValueError(f"capability must be one of {', '.join(CAPABILITY)} (got {capability!r})")
     if capability not in model.CAPABILITIES:
         able = [name for name, cls in MODELS.items() if capability in cls.CAPABILITIES]
-        raise ModelError(f"the {model.profile} model does not support {capability} "
+        raise ModelError(f"the {model.key} model does not support {capability} "
                          f"({CAPABILITY[capability]}); models that do: {', '.join(able) or 'none'}")
 
 
 def from_attrs(attrs: Mapping[str, Any]):
-    """The model stored in file attributes (files without ``profile`` are triangles)."""
-    name = attrs.get("profile", "triangle")
+    """The model stored in file attributes: ``model``, or ``profile`` in files of 0.2.0 and
+    before (files without either are triangles)."""
+    name = attrs.get("model", attrs.get("profile", "triangle"))
     return model_class(name.decode() if isinstance(name, bytes) else str(name)).from_attrs(attrs)

@@ -34,8 +34,9 @@ from matplotlib.figure import Figure
 from .analysis import measurement_error
 from .draw import draw_packing, example_figures, example_rows  # noqa: F401  (re-exported)
 from .files import atomic_write
+from .models import DEFAULT, MODELS
 from .surfaces import TriangleSurface
-from .sweep import POINT_KEYS
+from .sweep import point_keys
 
 N_ROUGH = 10000             # n of Figs. 4-6
 EPS_FIG3 = 0.1
@@ -56,8 +57,9 @@ class PlotError(ValueError):
 
 
 def jammed_rows(results_dir: str | os.PathLike) -> pd.DataFrame:
-    """The jammed rows of ``results_dir/results.csv`` (a table without a profile column,
-    from before the sine profile, holds triangles).
+    """The jammed rows of ``results_dir/results.csv`` (a table of 0.2.0 names the model
+    in its ``profile`` column; one without either, from before the sine profile, holds
+    triangles).
 
     Raises PlotError naming the file, or the row, if the table cannot be parsed, lacks a
     column the figures need, or holds a measurement out of range.
@@ -71,8 +73,8 @@ def jammed_rows(results_dir: str | os.PathLike) -> pd.DataFrame:
     missing = [c for c in REQUIRED if c not in df]
     if missing:
         raise PlotError(f"{path} lacks the column {missing[0]!r} (needs {', '.join(REQUIRED)})")
-    if "profile" not in df:
-        df["profile"] = "triangle"
+    if "model" not in df:
+        df.insert(0, "model", df.pop("profile") if "profile" in df else DEFAULT)
     df = df[df["status"] == "jammed"].reset_index(drop=True)
     for k, row in df.iterrows():
         try:
@@ -93,7 +95,7 @@ def union_rows(results_dirs) -> pd.DataFrame:
                                                          for f in t["file"]])
               for d in results_dirs]
     df = pd.concat(tables, ignore_index=True)
-    keys = [k for k in ("profile", *POINT_KEYS, "minimiser", "seed") if k in df]
+    keys = [k for k in (*point_keys(df["model"]), "minimiser", "seed") if k in df]
     twice = df[df.duplicated(keys, keep=False)]
     if len(twice):
         raise PlotError(f"{twice['file'].iloc[0]} and {twice['file'].iloc[1]} are the same jam "
@@ -102,28 +104,28 @@ def union_rows(results_dirs) -> pd.DataFrame:
 
 
 def triangles(df: pd.DataFrame) -> pd.DataFrame:
-    """The rows of the paper's triangle profile."""
-    return df[df["profile"] == TriangleSurface.profile]
+    """The rows of the paper's model (``models.DEFAULT``, the triangle profile)."""
+    return df[df["model"] == DEFAULT]
 
 
-COULOMB = "coulomb"
+def is_baseline(df: pd.DataFrame) -> pd.Series:
+    """Which rows are of a baseline model (``BASELINE``: a contact law, not a surface)."""
+    return df["model"].map(lambda key: MODELS[key].BASELINE).astype(bool)
 
 
-def coulomb_rows(df: pd.DataFrame) -> pd.DataFrame:
-    """The rows of the Coulomb-friction baseline (``coulomb.CoulombModel``), mu > 0."""
-    return df[(df["profile"] == COULOMB) & (df["mu"] > 0)]
+def baseline_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the baseline models (the Coulomb-friction one), mu > 0."""
+    return df[is_baseline(df) & (df["mu"] > 0)]
 
 
-def _coulomb_curve(axes, df: pd.DataFrame) -> None:
-    """The Coulomb baseline's z_J(mu) and phi_J(mu) on axes[0] and axes[1], if it has rows."""
-    rows = coulomb_rows(df)
-    if rows.empty:
-        return
-    means = point_means(rows, ["mu"]).sort_values("mu")
-    for ax, col in zip(axes, ("z_J", "phi_J")):
-        _errorbars(ax, means["mu"], means[col], "Coulomb", "x", yerr=means[f"{col}_err"],
-                   color="k", ls="--")
-        ax.legend(fontsize="small")
+def _baseline_curve(axes, df: pd.DataFrame) -> None:
+    """Each baseline model's z_J(mu) and phi_J(mu) on axes[0] and axes[1], dashed."""
+    for key, rows in baseline_rows(df).groupby("model"):
+        means = point_means(rows, ["mu"]).sort_values("mu")
+        for ax, col in zip(axes, ("z_J", "phi_J")):
+            _errorbars(ax, means["mu"], means[col], MODELS[key].TITLE, "x",
+                       yerr=means[f"{col}_err"], color="k", ls="--")
+            ax.legend(fontsize="small")
 
 
 def select(df: pd.DataFrame, **values) -> pd.DataFrame:
@@ -136,7 +138,21 @@ def select(df: pd.DataFrame, **values) -> pd.DataFrame:
 
 def point_means(rows: pd.DataFrame, keys: list[str],
                 columns=("z_J", "phi_J", "n_m")) -> pd.DataFrame:
-    """Mean and standard error over seeds per parameter point (columns c and c_err)."""
+    """Mean and standard error over seeds per parameter point (columns c and c_err).
+
+    The rows of one point must agree in every other parameter of their model
+    (``sweep.point_keys``): PlotError names the first that differs, which would otherwise
+    be averaged over silently."""
+    others = [k for k in point_keys(rows["model"]) if k in rows and k not in keys]
+    for k in others:
+        spread = rows.groupby(keys, dropna=False)[k].nunique(dropna=False)
+        if (spread > 1).any():
+            at = spread.index[spread > 1][0]
+            at = ", ".join(f"{a} = {b}" for a, b in zip(keys, at if len(keys) > 1 else [at]))
+            raise PlotError(f"the rows at {at} differ in {k} "
+                            f"({', '.join(map(str, sorted(rows[k].dropna().unique())))}): "
+                            "a figure would average them into one point; draw them from "
+                            "separate folders")
     g = rows.groupby(keys)[list(columns)]
     return g.mean().join(g.sem().fillna(0.0).add_suffix("_err")).reset_index()
 
@@ -263,14 +279,14 @@ def figure3(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:
     rows = select(triangles(df), eps=EPS_FIG3)
     if rows.empty:
         return None, [f"fig3: needs eps={EPS_FIG3:g} at several mu and n (found none)"]
-    rows = pd.concat([rows, df[df["profile"] != TriangleSurface.profile]])
-    rows = rows.assign(curve=[f"$n = {n:g}$" if p == TriangleSurface.profile else f"{p}, $n = {n:g}$"
-                              for p, n in zip(rows["profile"], rows["n"])])
+    others = df[(df["model"] != DEFAULT) & ~is_baseline(df)]     # the other profiles
+    rows = pd.concat([rows, others])
+    rows = rows.assign(curve=[f"$n = {n:g}$" if p == DEFAULT else f"{MODELS[p].TITLE}, $n = {n:g}$"
+                              for p, n in zip(rows["model"], rows["n"])])
     fig = Figure(figsize=(8, 3.2), layout="constrained")
     axes = fig.subplots(1, 2)
-    rough = rows[rows["profile"] != COULOMB]
-    _vs_mu(axes, point_means(rough, ["profile", "n", "curve", "mu"]), "curve", lambda c: c)
-    _coulomb_curve(axes, df)
+    _vs_mu(axes, point_means(rows, ["model", "n", "curve", "mu"]), "curve", lambda c: c)
+    _baseline_curve(axes, df)
     fig.suptitle(rf"$\varepsilon = {EPS_FIG3:g}$", fontsize="medium")
     return fig, []
 
@@ -283,7 +299,7 @@ def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     fig = Figure(figsize=(8, 3.2), layout="constrained")
     axes = fig.subplots(1, 2)
     _vs_mu(axes, point_means(rows, ["eps", "mu"]), "eps", lambda e: rf"$\varepsilon = {e:g}$")
-    _coulomb_curve(axes, df)
+    _baseline_curve(axes, df)
     theory = select(rows, mu=THEORY_MU, eps=THEORY_EPS)
     lost = missing_files(results_dir, theory)
     ratios = force_ratios(results_dir, theory) if not lost else np.empty(0)
@@ -328,24 +344,25 @@ def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
             ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
             messages.append(f"fig5: panel ({tag}) needs n={N_ROUGH}, eps={eps:g} at several mu "
                             "(found none)")
-    _coulomb_cdfs(axes[3], df, results_dir, colours)
+    _baseline_cdfs(axes[3], df, results_dir, colours)
     axes[3].set_xscale("log")
     return fig, messages
 
 
-def _coulomb_cdfs(ax, df: pd.DataFrame, results_dir, colours: dict) -> None:
-    """Dashed CDFs of |f_t/f_n| of the Coulomb baseline, per mu, on Fig. 5(d)."""
-    rows = coulomb_rows(df)
+def _baseline_cdfs(ax, df: pd.DataFrame, results_dir, colours: dict) -> None:
+    """Dashed CDFs of |f_t/f_n| of the baseline models, per mu, on Fig. 5(d)."""
+    rows = baseline_rows(df)
     rows = rows[~rows["file"].astype(str).isin(missing_files(results_dir, rows))]
-    for mu, sub in rows.groupby("mu"):
+    for (key, mu), sub in rows.groupby(["model", "mu"]):
         x, y = ecdf(force_ratios(results_dir, sub))
         ax.step(x, y, where="post", color=colours.get(mu, "0.4"), lw=1.0, ls="--",
-                label=rf"Coulomb $\mu = {mu:g}$")
+                label=rf"{MODELS[key].TITLE} $\mu = {mu:g}$")
     if not rows.empty:      # one entry per model: the colours give mu, as in (a)-(c)
         from matplotlib.lines import Line2D
 
+        titles = [MODELS[k].TITLE for k in dict.fromkeys(rows["model"])]
         styles = [Line2D([], [], color="0.3", ls=ls, lw=1.0) for ls in ("-", "--")]
-        ax.legend(styles, ["rough", "Coulomb"], fontsize="small", loc="upper left")
+        ax.legend(styles, ["rough", *titles][:2], fontsize="small", loc="upper left")
 
 
 def figure6(df: pd.DataFrame) -> tuple[Figure | None, list[str]]:

@@ -16,7 +16,7 @@ from typing import Any, Callable, ClassVar
 
 import numpy as np
 
-from . import checks
+from . import checks, models
 from .analysis import Analysis
 from .fire import Fire, FireParams
 from .protocol_loop import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
@@ -229,12 +229,12 @@ def engine(surface, config: Configuration, params: JamParams, fire: FireParams,
            lbfgs: LbfgsParams):
     """(state, minimiser) of a jam: the model's (``models``): a System with
     ``params.minimiser`` for rough surfaces, the Coulomb model's damped MD."""
-    return surface.engine(config, params, fire, lbfgs)
+    return models.engine(surface, config, params, fire, lbfgs)
 
 
 def analyse_packing(config: Configuration, surface, rattler_threshold: int) -> Analysis:
     """The model's analysis (``analysis.analyse`` for rough surfaces)."""
-    return surface.analyse(config, rattler_threshold)
+    return models.analyse(surface, config, rattler_threshold)
 
 
 Progress = Callable[[dict], None]

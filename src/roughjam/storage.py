@@ -32,7 +32,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import __version__, coulomb, models
+from . import __version__, models
 from .analysis import Measurements
 from .files import atomic_write
 from .fire import FireParams
@@ -109,7 +109,7 @@ def _write(f: h5py.File, p: Packing) -> None:
     c = p.config
     for name, data in (("positions", c.positions), ("angles", c.angles), ("radii", c.radii)):
         _dataset(f, name, np.asarray(data, dtype=np.float64))
-    coulomb.write_state(f, c, _dataset)
+    models.plug(p.surface).write_state(p.surface, f, c, _dataset)
     a = f.attrs
     a.update(p.surface.to_attrs())
     a.update(dict(box_length=c.box_length, max_f=p.surface.max_f, seed=p.seed, status=p.status,
@@ -255,9 +255,10 @@ def load_packing(path: str | os.PathLike) -> Packing:
 def _load(path) -> Packing:
     with open_verified(path) as f:
         a = f.attrs
-        config = coulomb.read_state(f, Configuration(f["positions"][()], f["angles"][()],
-                                                     f["radii"][()], float(a["box_length"])))
         surface = model_of(a)
+        config = models.plug(surface).read_state(
+            surface, f, Configuration(f["positions"][()], f["angles"][()], f["radii"][()],
+                                      float(a["box_length"])))
         params = _attrs(a, JamParams)
         fire = _attrs(a, FireParams, "fire_")
         lbfgs = _attrs(a, LbfgsParams, "lbfgs_")

@@ -5,8 +5,8 @@ A sweep file holds
     output  = "results/quick"     # folder of the results store
     samples = 5                   # seeds 0 .. samples - 1 per parameter point
     [[grid]]                      # one or more grids; their points are united
-    profile = "triangle"          # optional: a surface model (surfaces.PROFILES)
-    n   = [10, 100]               # each of the profile's parameters and N: a value or a list
+    model = "triangle"            # optional: the model (models.MODELS; default triangle)
+    n   = [10, 100]               # each of the model's parameters and N: a value or a list
     mu  = [0.1, 1.0]
     eps = 0.1
     N   = 128
@@ -55,8 +55,8 @@ from .analysis import measurement_error
 from .files import StorageError, atomic_write
 from .pressure import PressureParams, pressure_targets
 from .protocol import JamParams, check_jam
-from .coulomb import CoulombModel
-from .surfaces import PROFILES, Surface, surface_class
+from .models import DEFAULT, LEGACY, MODELS, ModelError, require
+from .surfaces import PROFILES, Surface
 
 MAX_JOBS = 1_000_000            # jams in one sweep (points x samples)
 IN_FLIGHT_PER_WORKER = 4        # jams submitted ahead of the results, per worker thread
@@ -65,15 +65,37 @@ SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
 TOP_KEYS = {"output", "samples", "grid", "protocol", "pressure"}
 SERIES_KEYS = {"p", *(f.name for f in fields(PressureParams))}
-# the surface columns: "profile" and every profile's parameters, in order of first appearance
-MODELS = {**PROFILES, CoulombModel.profile: CoulombModel}     # what a grid's profile may name
-SURFACE_KEYS = ["profile"] + list(dict.fromkeys(k for cls in MODELS.values() for k in cls.FIELDS))
-POINT_KEYS = SURFACE_KEYS + list(SIZE_KEYS)
-COLUMNS = POINT_KEYS + ["minimiser", "seed", "status", "reason", "phi_J", "z_J", "n_m",
-                        "n_rattlers", "n_contacts", "n_mobilised", "pressure",
-                        "energy_per_particle", "max_residual", "fire_steps", "lbfgs_evaluations",
-                        "md_steps",
-                        "steps", "flips", "wall_time", "file"]
+# a row's columns: "model", the parameters of the models present (in the registry's
+# order of first appearance), the point's size and radii, then the jam's
+OUTCOME = ["minimiser", "seed", "status", "reason", "phi_J", "z_J", "n_m", "n_rattlers",
+           "n_contacts", "n_mobilised", "pressure", "energy_per_particle", "max_residual",
+           "fire_steps", "lbfgs_evaluations", "md_steps", "steps", "flips", "wall_time", "file"]
+INTEGERS = {"N", "seed", "n_rattlers", "n_contacts", "n_mobilised", "fire_steps",
+            "lbfgs_evaluations", "md_steps", "steps", "flips"}
+
+
+def point_keys(names) -> list[str]:
+    """The columns that identify a point, for the models ``names``: "model", every
+    parameter of those models (in registry order) and the size and radii."""
+    present = [cls for key, cls in MODELS.items() if key in set(names)]
+    return ["model", *dict.fromkeys(k for cls in present for k in cls.FIELDS), *SIZE_KEYS]
+
+
+def columns(names) -> list[str]:
+    """The columns of a results table whose rows are of the models ``names``."""
+    return point_keys(names) + OUTCOME
+
+
+def as_table(rows: list[dict]) -> pd.DataFrame:
+    """The results rows as a table of their models' columns, integer columns (the
+    models' integer parameters and the counts) as integers, empty where a row's model
+    lacks the parameter."""
+    names = [r["model"] for r in rows]
+    table = pd.DataFrame(rows, columns=columns(names))
+    ints = INTEGERS | {k for key in set(names) for k, t in MODELS[key].FIELDS.items() if t is int}
+    for k in ints & set(table):
+        table[k] = table[k].astype("Int64")
+    return table
 OBSERVABLES = ["phi_J", "z_J", "n_m", "n_rattlers", "pressure"]
 Results = namedtuple("Results", "results aggregate")
 Results.__doc__ = "A sweep's tables: one row per jam, and per parameter point."
@@ -346,30 +368,32 @@ def _values(key, where, v, kind: type):
 
 
 def _model_class(g, where) -> type:
-    """The grid's model: ``profile`` (a surface, "triangle" by default) or, with
-    ``model = "coulomb"``, the Coulomb-friction baseline."""
-    model = g.get("model", "rough")
-    if model == CoulombModel.profile:
-        if "profile" in g:
-            raise SweepError(f"{where}.profile does not apply to model = \"coulomb\"")
-        return CoulombModel
-    if model != "rough":
-        raise SweepError(f"{where}.model must be 'rough' or 'coulomb' (got {model!r})")
-    try:
-        return surface_class(g.get("profile", "triangle"))
-    except ValueError as e:
-        raise SweepError(f"{where}.{e}") from None
+    """The grid's model: ``model`` (a key of ``models.MODELS``, the default one without);
+    ``profile``, a rough surface's name, is the same choice in sweep files of 0.2.0, where
+    ``model = "rough"`` meant a rough surface."""
+    model, profile = g.get("model", LEGACY), g.get("profile")
+    if model == LEGACY:
+        model = DEFAULT if profile is None else profile
+        if not isinstance(model, str) or model not in PROFILES:
+            raise SweepError(f"{where}.profile must be one of "
+                             f"{', '.join(map(repr, PROFILES))} (got {profile!r})")
+    elif profile is not None and profile != model:
+        raise SweepError(f"{where}.profile {profile!r} and {where}.model {model!r} name two "
+                         "models; give one")
+    if not isinstance(model, str) or model not in MODELS:
+        raise SweepError(f"{where}.model must be one of {', '.join(map(repr, MODELS))} "
+                         f"(got {model!r})")
+    return MODELS[model]
 
 
 def _grid_points(g, where, protocol: dict):
     cls = _model_class(g, where)
-    profile = cls.profile
     allowed = {"profile", "model", "max_f", *cls.FIELDS, *SIZE_KEYS}
     unknown = set(g) - allowed
     if unknown:
-        raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} for profile {profile!r} "
+        raise SweepError(f"unknown key {where}.{sorted(unknown)[0]} for model {cls.key!r} "
                          f"(allowed: {', '.join(sorted(allowed))})")
-    required = getattr(cls, "REQUIRED", tuple(cls.FIELDS))     # the others have defaults
+    required = cls.REQUIRED                                     # the others have defaults
     keys = [k for k in cls.FIELDS if k in g or k in required]
     listed = {**{k: cls.FIELDS[k] for k in keys}, "N": int}
     missing = [k for k in listed if k not in g]
@@ -417,9 +441,11 @@ def _pressure(doc, points) -> PressureSeries | None:
     table = _table(doc, "pressure", SERIES_KEYS)
     if "p" not in table:
         raise SweepError("pressure.p is required")
-    coulomb = next((p for p in points if isinstance(p.surface, CoulombModel)), None)
-    if coulomb:
-        raise SweepError(f"pressure series need rough surfaces (got the Coulomb point {coulomb.name})")
+    for p in points:
+        try:
+            require(p.surface, "pressure")
+        except ModelError as e:
+            raise SweepError(f"pressure: {e} (the point {p.name})") from None
     try:
         targets = tuple(float(x) for x in pressure_targets(table["p"]))
         params = PressureParams(**{k: v for k, v in table.items() if k != "p"})
@@ -539,13 +565,14 @@ def _write_series(path: Path, packing, series: PressureSeries) -> None:
 
 def read_row(path: Path, root: Path) -> dict:
     """One results row from a packing file's attributes (format 0.1 files included)."""
-    from .storage import open_verified, work_counts
+    from .storage import model_of, open_verified, work_counts
 
     with open_verified(path) as f:
         a = f.attrs
+        model = model_of(a)
         row = {k: (a[k].item() if isinstance(a[k], np.generic) else a[k])
-               for k in COLUMNS if k in a}
-        row.setdefault("profile", "triangle")
+               for k in columns([model.key]) if k in a}
+        row["model"] = model.key                # files of 0.2.0 say profile
         row.setdefault("minimiser", "fire")
         row.update(work_counts(a, row["minimiser"]))
     row["file"] = str(path.relative_to(root))
@@ -566,7 +593,7 @@ def collect(sweep: Sweep) -> pd.DataFrame:
             rows.append(verified_row(path, sweep.output, p.N))
     except PackingFileError as e:
         raise SweepError(f"{e}; remove the file to run the jam again") from None
-    table = pd.DataFrame(rows, columns=COLUMNS)
+    table = as_table(rows)
     tables = {"results.csv": _csv_bytes(table), "aggregate.csv": _csv_bytes(aggregate(table))}
     if sweep.pressure:
         tables["pressure.csv"] = _csv_bytes(series_table(sweep))
@@ -648,12 +675,15 @@ def series_table(sweep: Sweep) -> pd.DataFrame:
 def aggregate(table: pd.DataFrame) -> pd.DataFrame:
     """Mean and standard error over jammed seeds of each parameter point.
 
-    A parameter that a point's profile does not have (eps of a sine) is empty.
+    A point is every parameter of its model (``point_keys``): rows that differ in any one
+    are never averaged together.  A parameter that a point's model does not have (eps of a
+    sine) is empty.
     """
+    keys = point_keys(table["model"])
     jammed = table[table.status == "jammed"]
-    g = jammed.groupby(POINT_KEYS, dropna=False)[OBSERVABLES]
+    g = jammed.groupby(keys, dropna=False)[OBSERVABLES]
     out = g.mean().add_suffix("_mean").join(g.sem(ddof=1).add_suffix("_sem"))
-    counts = table.groupby(POINT_KEYS, dropna=False).status.agg(
+    counts = table.groupby(keys, dropna=False).status.agg(
         jammed=lambda s: int((s == "jammed").sum()), failed=lambda s: int((s != "jammed").sum()))
     return counts.join(out).reset_index()
 
@@ -697,7 +727,7 @@ def load_results(folder: str | os.PathLike) -> Results:
         rows = [verified_row(folder / name, folder) for name in files]
     except PackingFileError as e:
         raise SweepError(f"{folder / 'results.csv'} does not match the store ({e})") from None
-    rebuilt = pd.DataFrame(rows, columns=COLUMNS)
+    rebuilt = as_table(rows)
     for name, df in (("results.csv", rebuilt), ("aggregate.csv", aggregate(rebuilt))):
         if _csv_bytes(df) != texts[name]:
             raise SweepError(f"{folder / name} does not match the packing files it lists "

@@ -1,6 +1,6 @@
 """Compile every kernel variant into numba's on-disk cache ahead of use.
 
-    python -m roughjam.warmup [--jobs J]
+    roughjam compile [--jobs J] [--force]
 
 The compiled loops are specialised per model (frictionless disks, the triangle and the sine
 profiles, the Coulomb model), per minimiser (FIRE, L-BFGS), per engine (serial, parallel)
@@ -13,7 +13,6 @@ many sweep workers on a shared installation, so that none of them compiles the s
 """
 from __future__ import annotations
 
-import argparse
 import hashlib
 import os
 import subprocess
@@ -109,22 +108,3 @@ def warm_up(jobs: int | None = None, force: bool = False) -> float | None:
     except OSError:                 # a read-only installation: numba caches elsewhere
         pass
     return time.perf_counter() - t0
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m roughjam.warmup", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--jobs", type=int, default=None,
-                        help="processes at once (default: the cores, at most 2)")
-    parser.add_argument("--force", action="store_true",
-                        help="compile (or load) every variant even if warmed up before")
-    args = parser.parse_args(argv)
-    if args.jobs is not None and args.jobs < 1:
-        parser.error(f"--jobs must be >= 1 (got {args.jobs})")
-    seconds = warm_up(args.jobs, args.force)
-    print("already warmed up" if seconds is None else f"compiled every variant in {seconds:.1f} s")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

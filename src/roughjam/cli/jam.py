@@ -3,29 +3,43 @@ from __future__ import annotations
 
 import json
 import sys
+from dataclasses import MISSING, fields
 from pathlib import Path
 
-from ..surfaces import PROFILES, surface_class
-from . import coulomb
+from ..models import DEFAULT, LEGACY, MODELS
+from ..surfaces import PROFILES
 from .usage import UsageError, emit
 from .export import add_trajectory_arguments, trajectory_observer
 from .paths import check_output
 from .progress import JamProgress
 
+def model_fields() -> dict:
+    """{parameter: (type, [models that have it])} over every registered model."""
+    out = {}
+    for cls in MODELS.values():
+        for name, kind in cls.FIELDS.items():
+            out.setdefault(name, (kind, []))[1].append(cls)
+    return out
+
+
+def _default(cls, name: str):
+    f = next(f for f in fields(cls) if f.name == name)
+    return "required" if f.default is MISSING else f"{f.default:g}"
+
 
 def add_parser(sub):
     p = sub.add_parser("jam", help="jam one packing with the paper's protocol")
     p.add_argument("--N", type=int, default=128, help="number of disks (default 128)")
-    p.add_argument("--profile", default="triangle",
-                   help=f"surface model: {', '.join(PROFILES)} (default triangle)")
-    fields = {}
-    for cls in PROFILES.values():
-        for name, kind in cls.FIELDS.items():
-            fields.setdefault(name, (kind, []))[1].append(cls)
-    for name, (kind, classes) in fields.items():
-        defaults = ", ".join(f"{c.profile} {getattr(c(), name)}" for c in classes)
-        p.add_argument(f"--{name}", type=kind, default=None,
-                       help=f"surface parameter (default: {defaults})")
+    p.add_argument("--model", default=None, metavar="MODEL",
+                   help=f"the interaction model: {', '.join(MODELS)} (default triangle, the "
+                        "paper's rough surface)")
+    p.add_argument("--profile", default=None, choices=list(PROFILES),
+                   help="the same choice as --model for the rough surfaces (older commands)")
+    for name, (kind, classes) in model_fields().items():
+        what = classes[0].HELP.get(name, "parameter")
+        defaults = ", ".join(f"{c.key} {_default(c, name)}" for c in classes)
+        p.add_argument(f"--{name.replace('_', '-')}", dest=name, type=kind, default=None,
+                       help=f"{'/'.join(c.key for c in classes)}: {what} (default: {defaults})")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--radius-small", type=float, default=0.5)
     p.add_argument("--radius-large", type=float, default=0.7)
@@ -40,37 +54,40 @@ def add_parser(sub):
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     add_trajectory_arguments(p)
-    coulomb.add_arguments(p)
     return p
 
 
+def model_name(args) -> str:
+    """The registry key that --model (or --profile) names; UsageError for two choices."""
+    model, profile = args.model, args.profile
+    if model is not None and model != LEGACY and model not in MODELS:
+        raise UsageError(f"--model must be one of {', '.join(MODELS)} (got {model!r})")
+    if model in (None, LEGACY):
+        return profile or DEFAULT
+    if profile is not None and profile != model:
+        raise UsageError(f"--profile {profile} and --model {model} name two models; give one")
+    return model
+
+
 def surface_from_args(args):
-    """The surface named by --profile with the parameters given (its defaults otherwise),
-    or with --model coulomb the Coulomb model."""
-    options = {k for c in PROFILES.values() for k in c.FIELDS}
-    if args.model == "coulomb":
-        return coulomb.model_from_args(args, options)
-    coulomb.rough_only(args)
-    cls = surface_class(args.profile)
-    others = sorted({k for c in PROFILES.values() for k in c.FIELDS} - set(cls.FIELDS))
-    for name in others:
-        if getattr(args, name) is not None:
-            raise UsageError(f"--{name} is not a parameter of profile {cls.profile!r} "
-                             f"(its parameters: {', '.join(cls.FIELDS)})")
-    given = {k: getattr(args, k) for k in cls.FIELDS if getattr(args, k) is not None}
-    return cls(**given)
+    """The model that --model names, with the parameters given (its defaults otherwise);
+    a parameter of another model is a UsageError naming this model's parameters."""
+    cls = MODELS[model_name(args)]
+    for name, (_, classes) in model_fields().items():
+        if getattr(args, name) is not None and cls not in classes:
+            own = ", ".join(f"--{k.replace('_', '-')}" for k in cls.FIELDS)
+            raise UsageError(f"--{name.replace('_', '-')} is not a parameter of model "
+                             f"{cls.key!r} (its parameters: {own})")
+    return cls(**{k: getattr(args, k) for k in cls.FIELDS if getattr(args, k) is not None})
 
 
 def shown_parameters(surface) -> dict:
-    """The model's parameters for the summary line: its profile, the required ones and those
+    """The model's parameters for the summary line: its name, the required ones and those
     that differ from their defaults (a triangle or a sine shows them all)."""
-    from dataclasses import MISSING, fields
-
-    required = getattr(surface, "REQUIRED", None)
     attrs = surface.to_attrs()
-    keep = {"profile"} | {f.name for f in fields(surface)
-                          if required is None or f.name in required or f.default is MISSING
-                          or attrs[f.name] != f.default}
+    keep = {"model"} | {f.name for f in fields(surface)
+                        if f.name in surface.REQUIRED or f.default is MISSING
+                        or attrs[f.name] != f.default}
     return {k: v for k, v in attrs.items() if k in keep}
 
 

@@ -5,7 +5,7 @@ import signal
 import sys
 
 from .. import __version__
-from . import draw, export, figures, jam, pressure, sweep
+from . import compile, draw, export, figures, jam, pressure, sweep
 from .usage import Parser, UsageError
 
 
@@ -14,7 +14,7 @@ def build_parser() -> Parser:
     parser.add_argument("--version", action="version", version=f"roughjam {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=Parser, metavar="COMMAND",
                                 title="commands")
-    for module in (jam, sweep, figures, draw, export, pressure):
+    for module in (jam, sweep, figures, draw, export, pressure, compile):
         module.add_parser(sub).set_defaults(run=module.run)
     return parser
 

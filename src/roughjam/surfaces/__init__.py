@@ -11,7 +11,7 @@ from .base import RoughModel, Surface, n_coordinates
 from .sine import SineSurface
 from .triangle import TriangleSurface
 
-PROFILES: dict[str, type] = {cls.profile: cls for cls in (TriangleSurface, SineSurface)}
+PROFILES: dict[str, type] = {cls.key: cls for cls in (TriangleSurface, SineSurface)}
 
 
 def surface_class(profile: str) -> type:
@@ -24,7 +24,7 @@ def surface_class(profile: str) -> type:
 
 def from_attrs(attrs: Mapping[str, Any]) -> Surface:
     """The surface stored in file attributes (files without ``profile`` are triangles)."""
-    profile = attrs.get("profile", "triangle")
+    profile = attrs.get("model", attrs.get("profile", "triangle"))
     profile = profile.decode() if isinstance(profile, bytes) else str(profile)
     return surface_class(profile).from_attrs(attrs)
 

@@ -29,31 +29,13 @@ def check_amplitude(surface, parameter: str = "mu") -> None:
 
 
 class RoughModel:
-    """What a rough surface is as an interaction model (``models``): relaxed by FIRE or
-    L-BFGS on a ``System``, analysed by ``analysis.analyse``, with every capability."""
+    """What a rough surface declares as an interaction model (``models``): relaxed by FIRE
+    or L-BFGS, drawn as the figures' own curves, with every capability."""
 
     RELAXATIONS: ClassVar[tuple] = ("fire", "lbfgs")
+    BASELINE: ClassVar[bool] = False        # a surface model: the figures' own curves
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
                                                    "pressure"})
-
-    def engine(self, config, params, fire, lbfgs):
-        """(System, minimiser) for ``protocol.jam``: ``params.minimiser`` on a System."""
-        from ..minimisers import make_minimiser
-        from ..system import System
-
-        return System(config, self, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
-
-    def contacts(self, config):
-        """``model.contacts``: the pairs with h_ij < 0 and their forces."""
-        from ..model import contacts
-
-        return contacts(config, self)
-
-    def analyse(self, config, rattler_threshold: int = 2):
-        """``analysis.analyse``: rattlers removed, phi_J, z_J, n_m, pressure."""
-        from ..analysis import analyse
-
-        return analyse(config, self, rattler_threshold)
 
     @classmethod
     def from_attrs(cls, attrs):
@@ -73,12 +55,13 @@ class Surface(Protocol):
     """A particle surface r(theta) = R (1 + f(theta)) of period pi in theta.
 
     Attributes:
-        profile: stable name of the model ("triangle", "sine"), stored in files.
+        key: the model's stable name ("triangle", "sine"; ``models.MODELS``), the word
+            for it on the command line (--model), in sweep files, files and tables.
         FIELDS: the constructor's parameters and their types, in order; sweep files
             and the command line take exactly these.
     """
 
-    profile: ClassVar[str]
+    key: ClassVar[str]
     FIELDS: ClassVar[dict[str, type]]
 
     @property
@@ -119,4 +102,4 @@ class Surface(Protocol):
         """
 
     def to_attrs(self) -> dict[str, Any]:
-        """The parameters as file attributes: ``profile`` and every field."""
+        """The parameters as file attributes: ``model`` (the key) and every field."""

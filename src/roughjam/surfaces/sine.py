@@ -38,8 +38,11 @@ class SineSurface(RoughModel):
     n: int = 10000
     mu: float = 1.0
 
-    profile: ClassVar[str] = "sine"
+    key: ClassVar[str] = "sine"
+    TITLE: ClassVar[str] = "sine"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float}
+    REQUIRED: ClassVar[tuple] = ("n", "mu")
+    HELP: ClassVar[dict] = {"n": "f has period 2 pi/n", "mu": "max |f'|"}
     CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, hi=2**53, even=True),
                               "mu": checks.number(lo=0.0)}
 
@@ -87,4 +90,4 @@ class SineSurface(RoughModel):
         return 1.0 + self.mu**2 + h_ref * self.mu * self.n / (2 * r_min)
 
     def to_attrs(self) -> dict:
-        return dict(profile=self.profile, n=self.n, mu=self.mu)
+        return dict(model=self.key, n=self.n, mu=self.mu)

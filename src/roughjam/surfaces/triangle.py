@@ -71,8 +71,13 @@ class TriangleSurface(RoughModel):
     mu: float = 1.0
     eps: float = 0.1
 
-    profile: ClassVar[str] = "triangle"
+    key: ClassVar[str] = "triangle"
+    TITLE: ClassVar[str] = "triangle"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float, "eps": float}
+    REQUIRED: ClassVar[tuple] = ("n", "mu", "eps")
+    HELP: ClassVar[dict] = {"n": "asperities: f has period 2 pi/n",
+                            "mu": "effective friction coefficient max |f'|",
+                            "eps": "smoothing of the triangle's corners"}
     CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, hi=2**53, even=True),
                               "mu": checks.number(lo=0.0),
                               "eps": checks.number(lo=1e-9, hi=0.25)}
@@ -131,4 +136,4 @@ class TriangleSurface(RoughModel):
         return 1.0 + self.mu**2 + corner
 
     def to_attrs(self) -> dict:
-        return dict(profile=self.profile, n=self.n, mu=self.mu, eps=self.eps)
+        return dict(model=self.key, n=self.n, mu=self.mu, eps=self.eps)
