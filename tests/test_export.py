@@ -40,14 +40,14 @@ def test_gsd_holds_positions_angles_radii_box_and_contacts(packing, tmp_path):
     assert fr.configuration.dimensions == 2
     np.testing.assert_array_equal(fr.configuration.box, np.float32([L, L, 0, 0, 0, 0]))
     p = fr.particles
-    assert p.N == c.N and p.types == ["S", "L"]
+    assert p.N == c.N and p.types == ["L", "S"]
     # single precision, as HOOMD writes: position, orientation, diameter are float32
     assert p.position.dtype == p.orientation.dtype == p.diameter.dtype == np.float32
     np.testing.assert_allclose(p.position[:, :2] + L / 2, wrapped(packing), rtol=0,
                                atol=4 * np.finfo(np.float32).eps * L)
     np.testing.assert_array_equal(p.position[:, 2], 0)
     np.testing.assert_allclose(p.diameter, 2 * c.radii, rtol=1e-7)
-    np.testing.assert_array_equal(p.typeid, (c.radii > c.radii.min()).astype(np.uint32))
+    np.testing.assert_array_equal(p.typeid, (c.radii == c.radii.min()).astype(np.uint32))
     q = p.orientation.astype(float)
     np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1, atol=1e-6)
     np.testing.assert_array_equal(q[:, 1:3], 0)
@@ -59,7 +59,13 @@ def test_gsd_holds_positions_angles_radii_box_and_contacts(packing, tmp_path):
     assert fr.bonds.N == len(ct) and fr.bonds.types == ["contact", "mobilised"]
     np.testing.assert_array_equal(fr.bonds.group, np.c_[ct.i, ct.j])
     np.testing.assert_array_equal(fr.bonds.typeid, ct.mobilised)
-    np.testing.assert_array_equal(fr.log["roughjam/contacts/f_n"], ct.f_n)
+    np.testing.assert_array_equal(fr.log["bonds/f_n"], ct.f_n)
+    np.testing.assert_array_equal(fr.log["bonds/f_t"], ct.f_t)
+    np.testing.assert_allclose(fr.log["bonds/force_ratio"], np.abs(ct.f_t / (1.0 * ct.f_n)),
+                               rtol=1e-15)
+    np.testing.assert_array_equal(fr.log["bonds/mobilised"], ct.mobilised)
+    np.testing.assert_array_equal(fr.log["particles/rattler"], packing.analysis.rattler)
+    assert not any(k.startswith("roughjam/contacts") for k in fr.log)   # no global tuples
     m = packing.analysis.measurements
     for k in ("phi_J", "z_J", "n_m", "pressure"):
         assert fr.log[f"roughjam/{k}"][0] == getattr(m, k)
@@ -83,7 +89,8 @@ def test_xyz_holds_positions_radii_angles_box(packing, tmp_path):
     a = ase.io.read(path, format="extxyz")
     c, L = packing.config, packing.config.box_length
     assert len(a) == c.N
-    np.testing.assert_allclose(a.cell.array, [[L, 0, 0], [0, L, 0], [0, 0, 0]])
+    np.testing.assert_allclose(a.cell.array, [[L, 0, 0], [0, L, 0], [0, 0, 2 * c.radii.max()]])
+    assert a.cell.volume > 0
     assert list(a.pbc) == [True, True, False]
     np.testing.assert_allclose(a.positions[:, :2], wrapped(packing), atol=1e-8)   # %16.8f
     np.testing.assert_array_equal(a.positions[:, 2], 0)
@@ -107,6 +114,47 @@ def test_failed_packing_exports_without_contacts(packing, tmp_path):
     assert a.info["status"] == "failed" and not a.arrays["rattler"].any()
 
 
+def test_gsd_type_shapes_trace_each_type_s_rough_outline(packing, tmp_path):
+    from roughjam.export import SHAPE_VERTICES
+
+    with gsd.hoomd.open(write_gsd(packing, tmp_path / "p.gsd")) as f:
+        fr = f[0]
+    shapes = fr.particles.type_shapes
+    assert [s["type"] for s in shapes] == ["Polygon", "Polygon"]
+    f_of = packing.surface.f
+    for shape, R in zip(shapes, (0.7, 0.5)):              # types L, S
+        v = np.array(shape["vertices"])
+        assert shape["rounding_radius"] == 0 and 512 <= len(v) <= SHAPE_VERTICES
+        a = np.arctan2(v[:, 1], v[:, 0])
+        area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+        assert area > 0                                    # counterclockwise
+        # the outline the pair model gives a point probe: R (1 - f), never R (1 + f)
+        np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), R * (1 - f_of(a)[0]), rtol=1e-12)
+        assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(R * (1 + packing.surface.max_f),
+                                                                 rel=1e-3)
+
+
+def test_fine_roughness_is_a_circle_and_every_model_exports(tmp_path):
+    from roughjam.models import MODELS
+
+    for model in (TriangleSurface(n=10000, mu=1.0, eps=0.1), MODELS["coulomb"](mu=0.5)):
+        p = jam(model, JamParams(N=16), 1)
+        assert p.jammed
+        with gsd.hoomd.open(export(p, tmp_path / f"{model.profile}.gsd")) as f:
+            fr = f[0]
+        for shape, R in zip(fr.particles.type_shapes, (0.7, 0.5)):
+            v = np.array(shape["vertices"])
+            np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), R, rtol=1e-12)
+        ct = p.analysis.contacts
+        assert fr.bonds.N == len(ct) > 0
+        np.testing.assert_array_equal(fr.log["bonds/f_t"], ct.f_t)
+        np.testing.assert_allclose(fr.log["bonds/force_ratio"], np.abs(ct.f_t) / (
+            p.surface.max_slope * ct.f_n), rtol=1e-15)
+        np.testing.assert_array_equal(fr.log["particles/rattler"], p.analysis.rattler)
+        a = ase.io.read(export(p, tmp_path / f"{model.profile}.xyz"))
+        assert a.info["profile"] == model.profile and a.cell.volume > 0
+
+
 def test_unknown_extension_is_rejected(packing, tmp_path):
     with pytest.raises(ValueError, match=".gsd or .xyz"):
         export(packing, tmp_path / "p.pdb")
@@ -119,17 +167,79 @@ def test_unknown_extension_is_rejected(packing, tmp_path):
 def test_ovito_reads_both_files(packing, tmp_path):
     io = pytest.importorskip("ovito.io")
     c, L = packing.config, packing.config.box_length
+    orders = []
     for name in ("p.gsd", "p.xyz"):
         data = io.import_file(str(export(packing, tmp_path / name))).compute()
         assert data.particles.count == c.N
         np.testing.assert_allclose(np.diag(data.cell[:2, :2]), [L, L], rtol=1e-6)
         np.testing.assert_allclose(data.particles["Radius"], c.radii, rtol=1e-6)
-        types = {t.name for t in data.particles.particle_types.types}
-        assert types == {"S", "L"}
+        orders.append([t.name for t in data.particles.particle_types.types])
+        names = np.array([data.particles.particle_types.type_by_id(t).name
+                          for t in data.particles["Particle Type"]])
+        np.testing.assert_array_equal(names, np.where(c.radii > c.radii.min(), "L", "S"))
         print(f"ovito {name}: {data.particles.count} particles, box {L:.6f} x {L:.6f}")
+    assert orders == [["L", "S"], ["L", "S"]]                    # one type order
     assert data.particles.bonds is None                          # the .xyz has no bonds
+    np.testing.assert_array_equal(data.particles["rattler"], packing.analysis.rattler)
     gsd_data = io.import_file(str(tmp_path / "p.gsd")).compute()
     assert gsd_data.cell.is2D and gsd_data.particles.bonds.count == len(packing.analysis.contacts)
+
+
+def test_ovito_reads_bond_forces_rattlers_and_shapes(packing, tmp_path):
+    io = pytest.importorskip("ovito.io")
+    data = io.import_file(str(write_gsd(packing, tmp_path / "p.gsd"))).compute()
+    ct, bonds = packing.analysis.contacts, data.particles.bonds
+    np.testing.assert_array_equal(bonds["Topology"], np.c_[ct.i, ct.j])
+    np.testing.assert_array_equal(bonds["f_n"], ct.f_n)
+    np.testing.assert_array_equal(bonds["f_t"], ct.f_t)
+    np.testing.assert_allclose(bonds["force_ratio"], np.abs(ct.f_t / ct.f_n), rtol=1e-15)
+    np.testing.assert_array_equal(bonds["mobilised"], ct.mobilised)
+    np.testing.assert_array_equal(data.particles["rattler"], packing.analysis.rattler)
+    for t, R in zip(data.particles.particle_types.types, (0.7, 0.5)):
+        v = t.mesh.get_vertices()                                # the polygon, as a mesh
+        r = np.hypot(v[:, 0], v[:, 1])
+        assert r.max() == pytest.approx(R * (1 + packing.surface.max_f), rel=1e-3)
+        assert r.min() < R                                       # rough, not a disk
+
+
+def test_ovito_coordination_analysis_accepts_the_xyz_cell(packing, tmp_path):
+    io = pytest.importorskip("ovito.io")
+    from ovito.modifiers import CoordinationAnalysisModifier
+
+    counts = []
+    for name in ("p.xyz", "p.gsd"):
+        pipeline = io.import_file(str(export(packing, tmp_path / name)))
+        pipeline.modifiers.append(CoordinationAnalysisModifier(cutoff=1.5))
+        counts.append(np.asarray(pipeline.compute().particles["Coordination"]))
+    np.testing.assert_array_equal(counts[0], counts[1])
+    assert counts[0].sum() > 0
+
+
+# ---------------------------------------------------------------- freud
+
+
+def test_freud_coordination_from_the_bonds_is_the_packing_s(packing, tmp_path):
+    freud = pytest.importorskip("freud")
+    with gsd.hoomd.open(write_gsd(packing, tmp_path / "p.gsd")) as f:
+        fr = f[0]
+    box = freud.box.Box.from_box(fr.configuration.box, dimensions=2)
+    assert box.Lx == pytest.approx(packing.config.box_length, rel=1e-7)
+    points = fr.particles.position
+    g = fr.bonds.group.astype(np.int64)
+    q, p = np.r_[g[:, 0], g[:, 1]], np.r_[g[:, 1], g[:, 0]]     # both directions, sorted
+    order = np.lexsort((p, q))
+    q, p = q[order], p[order]
+    nlist = freud.locality.NeighborList.from_arrays(fr.particles.N, fr.particles.N, q, p,
+                                                    box.wrap(points[p] - points[q]))
+    ct = packing.analysis.contacts
+    expect = np.bincount(np.r_[ct.i, ct.j], minlength=packing.config.N)
+    np.testing.assert_array_equal(nlist.neighbor_counts, expect)
+    # the pairs closer than R_i + R_j are not the contacts of a rough packing
+    query = freud.locality.AABBQuery(box, points).query(
+        points, dict(r_max=float(fr.particles.diameter.max()), exclude_ii=True))
+    d = fr.particles.diameter
+    close = {(a, b) for a, b, r in query if a < b and r < 0.5 * (d[a] + d[b])}
+    assert close != set(zip(ct.i.tolist(), ct.j.tolist()))
 
 
 # ---------------------------------------------------------------- trajectories

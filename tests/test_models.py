@@ -63,7 +63,7 @@ def test_a_coulomb_packing_exports_with_its_contacts_and_forces(coulomb_file, tm
     ct = p.analysis.contacts
     assert frame.bonds.N == len(ct) > 0
     np.testing.assert_array_equal(frame.bonds.group, np.c_[ct.i, ct.j])
-    np.testing.assert_array_equal(frame.log["roughjam/contacts/f_n"], ct.f_n)
+    np.testing.assert_array_equal(frame.log["bonds/f_n"], ct.f_n)
     assert frame.log["roughjam/profile_id"][0] == list(models.MODELS).index("coulomb")
     np.testing.assert_allclose(frame.particles.diameter, 2 * p.config.radii, rtol=1e-7)
     assert write_xyz(load_packing(path), tmp_path / "d.xyz").is_file()

@@ -77,19 +77,19 @@ def wrapped(config: Configuration) -> np.ndarray:
     return np.mod(config.positions, config.box_length)
 
 
-def body_outline(surface) -> np.ndarray:
-    """(M, 2) outline of a unit disk in its own frame: (1 - f(a)) (cos a, sin a).
+def body_outline(surface, max_vertices: int = MAX_VERTICES) -> np.ndarray:
+    """(M, 2) outline of a unit disk in its own frame: (1 - f(a)) (cos a, sin a), counterclockwise.
 
     Where the roughness is visible (max f >= VISIBLE_ROUGHNESS), M gives every period of
     f about ``VERTICES_PER_PERIOD`` vertices, the period estimated from the contract as
-    2 pi max f / max f' (exact for a sine, within 2 for the triangle); otherwise the
-    unit circle.
+    2 pi max f / max f' (exact for a sine, within 2 for the triangle), at least 512 and at
+    most ``max_vertices``; otherwise the unit circle (``CIRCLE_VERTICES``).
     """
     if surface.smooth or surface.max_f < VISIBLE_ROUGHNESS:
         a = np.linspace(0.0, 2.0 * np.pi, CIRCLE_VERTICES, endpoint=False)
         return np.stack([np.cos(a), np.sin(a)], axis=1)
     periods = surface.max_slope / surface.max_f
-    vertices = int(min(MAX_VERTICES, max(512, VERTICES_PER_PERIOD * math.ceil(periods))))
+    vertices = int(min(max_vertices, max(512, VERTICES_PER_PERIOD * math.ceil(periods))))
     a = np.linspace(0.0, 2.0 * np.pi, vertices, endpoint=False)
     r = 1.0 - profile(surface, a)
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)

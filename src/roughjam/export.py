@@ -1,24 +1,33 @@
-"""Packings and jamming trajectories in files that OVITO, HOOMD's GSD and ASE read.
+"""Packings and jamming trajectories in files that OVITO, HOOMD's GSD, freud and ASE read.
 
 GSD (``gsd.hoomd``, HOOMD's schema, single precision as HOOMD writes it):
   configuration/dimensions = 2, configuration/box = (L, L, 0, 0, 0, 0)  (a 2D box)
   particles/position    (N, 3) float32: wrapped x_i - L/2 (HOOMD's box is centred), z = 0
   particles/orientation (N, 4) float32: (cos(u_i/2), 0, 0, sin(u_i/2)), rotation by u_i about z
   particles/diameter    (N,) float32: 2 R_i
-  particles/types = ["S", "L"], particles/typeid: 1 for R_i > min R (large), else 0
+  particles/types = ["L", "S"], particles/typeid: 0 for R_i > min R (large), 1 for min R
+  particles/type_shapes: per type a "Polygon" (counterclockwise vertices, rounding_radius 0)
+      tracing the outline R (1 - f(a)) (cos a, sin a) of that type's radius R, in the
+      particle's frame, so that OVITO draws each particle rotated by its orientation
+      (``shape_vertices``: a circle where the roughness is not visible)
   bonds/types = ["contact", "mobilised"], bonds/group (C, 2) uint32: the pairs (i, j) in
-      contact, bonds/typeid 1 for a fully mobilised contact
-  log/roughjam/...  float64: the surface's parameters (``Surface.to_attrs``), max_f and
-      profile_id (0 triangle, 1 sine), seed, status (0 jammed,
-      1 failed), phi, every measurement of a jammed packing, the exact angles u_i
-      (log/particles/roughjam/angle, float64) and the contact forces
-      (log/roughjam/contacts/f_n, f_t, float64, in bond order).
+      contact (h_ij < 0: the only true contacts), bonds/typeid 1 for a fully mobilised contact
+  log/bonds/f_n, f_t, force_ratio (|f_t / (mu f_n)|) float64 and mobilised uint8, in bond
+      order: OVITO reads log/bonds/* as bond properties
+  log/particles/rattler uint8 and log/particles/roughjam/angle float64 (the exact u_i):
+      OVITO reads log/particles/* as particle properties (``rattler``, ``roughjam_angle``)
+  log/roughjam/...  float64: the model's parameters (``to_attrs``), max_f and
+      profile_id (``models.model_id``: 0 triangle, 1 sine, 2 coulomb), seed, status
+      (0 jammed, 1 failed), phi and every measurement of a jammed packing (global
+      attributes in OVITO).
 
-Extended XYZ (``ase.io.write``, format "extxyz"): Lattice (L, L, 0 rows), pbc="T T F",
-columns type (S or L: the first, species-like column), pos (x_i in [0, L), z = 0),
-radius (R_i), angle (u_i), rattler; the surface and measurements as comment-line keys.
-ASE cannot hold "S" and "L" as chemical symbols, so it reads them into the array "type"
-with every chemical symbol "X"; OVITO reads the column "type" as its particle types.
+Extended XYZ (``ase.io.write``, format "extxyz"): Lattice (L, L, 2 max R_i rows: a cell of
+non-zero volume, so that OVITO's analyses accept it, with z = 0 in its bottom face),
+pbc="T T F", columns type (S or L: the first, species-like column), pos (x_i in [0, L),
+z = 0), radius (R_i), angle (u_i), rattler; the surface and measurements as comment-line
+keys.  ASE cannot hold "S" and "L" as chemical symbols, so it reads them into the array
+"type" with every chemical symbol "X"; OVITO reads the column "type" as its particle
+types, in the order of their names (L, S), the order of the GSD's types.
 
 ``GsdTrajectory`` is an observer for ``protocol.jam`` that writes a frame at the start,
 every ``every`` compression steps, at every flip of dphi and at the end.
@@ -38,7 +47,7 @@ if TYPE_CHECKING:
     from .model import Configuration
     from .protocol import Packing
 
-TYPES = ("S", "L")
+TYPES = ("L", "S")            # alphabetical: the order OVITO gives the XYZ types
 BOND_TYPES = ("contact", "mobilised")
 FORMATS = ("gsd", "xyz")
 EVENTS = ("start", "step", "flip", "end")
@@ -67,9 +76,40 @@ def current_contacts(config: Configuration, surface):
 # ---------------------------------------------------------------- GSD
 
 
+SHAPE_VERTICES = 512           # the most vertices of a type's polygon (particles/type_shapes)
+
+
 def typeid(radii: np.ndarray) -> np.ndarray:
-    """0 (S) for the smallest radius, 1 (L) for the others."""
-    return (radii > radii.min()).astype(np.uint32)
+    """Indices into ``TYPES``: 0 (L) for the radii above the smallest, 1 (S) for the smallest."""
+    return (radii == radii.min()).astype(np.uint32)
+
+
+def type_radii(radii: np.ndarray) -> tuple[float, float]:
+    """The radius of each of ``TYPES``: the largest radius (L) and the smallest (S)."""
+    return float(radii.max()), float(radii.min())
+
+
+def shape_vertices(surface, radius: float) -> np.ndarray:
+    """(M, 2) counterclockwise vertices of the outline R (1 - f(a)) (cos a, sin a) of a
+    particle of radius R in its own frame (``draw.body_outline``, at most
+    ``SHAPE_VERTICES``; a circle of 96 vertices where max f < 2e-3)."""
+    from .draw import body_outline
+
+    return radius * body_outline(surface, max_vertices=SHAPE_VERTICES)
+
+
+def type_shapes(radii: np.ndarray, surface) -> list[dict]:
+    """HOOMD's shape of each of ``TYPES``: {"type": "Polygon", "rounding_radius": 0,
+    "vertices": [[x, y], ...]} (gsd's particles/type_shapes)."""
+    return [{"type": "Polygon", "rounding_radius": 0.0,
+             "vertices": shape_vertices(surface, r).tolist()} for r in type_radii(radii)]
+
+
+def force_ratio(ct, surface) -> np.ndarray:
+    """|f_t / (mu f_n)| of each contact, mu = ``surface.max_slope`` (0 where mu f_n = 0)."""
+    scale = surface.max_slope * np.asarray(ct.f_n, dtype=np.float64)
+    safe = np.where(scale > 0, scale, 1.0)
+    return np.where(scale > 0, np.abs(ct.f_t) / safe, 0.0)
 
 
 def quaternion(angles: np.ndarray) -> np.ndarray:
@@ -80,8 +120,15 @@ def quaternion(angles: np.ndarray) -> np.ndarray:
     return q
 
 
-def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = None):
-    """One ``gsd.hoomd.Frame`` of a configuration; ``ct`` (model.Contacts) become bonds."""
+def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = None,
+              surface=None, rattler: np.ndarray | None = None):
+    """One ``gsd.hoomd.Frame`` of a configuration.
+
+    ``ct`` (the model's contacts) become bonds with the bond properties f_n, f_t,
+    force_ratio and mobilised (``force_ratio`` needs ``surface``); ``surface`` adds the
+    type shapes; ``rattler`` (N,) bool the particle property rattler; ``log`` entries go
+    to log/roughjam/<name>.
+    """
     import gsd.hoomd
 
     L = config.box_length
@@ -96,15 +143,22 @@ def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = 
     p.position = np.c_[np.mod(config.positions, L) - 0.5 * L, np.zeros(config.N)]
     p.orientation = quaternion(config.angles)
     p.diameter = 2.0 * config.radii
+    if surface is not None:
+        p.type_shapes = type_shapes(config.radii, surface)
     if ct is not None:
         frame.bonds.N = len(ct)
         frame.bonds.types = list(BOND_TYPES)
         frame.bonds.typeid = ct.mobilised.astype(np.uint32)
         frame.bonds.group = np.c_[ct.i, ct.j].astype(np.uint32)
     frame.log = {"particles/roughjam/angle": np.asarray(config.angles, dtype=np.float64)}
+    if rattler is not None:
+        frame.log["particles/rattler"] = np.asarray(rattler, dtype=np.uint8)
     if ct is not None:
-        frame.log["roughjam/contacts/f_n"] = np.ascontiguousarray(ct.f_n, dtype=np.float64)
-        frame.log["roughjam/contacts/f_t"] = np.ascontiguousarray(ct.f_t, dtype=np.float64)
+        frame.log["bonds/f_n"] = np.ascontiguousarray(ct.f_n, dtype=np.float64)
+        frame.log["bonds/f_t"] = np.ascontiguousarray(ct.f_t, dtype=np.float64)
+        if surface is not None:
+            frame.log["bonds/force_ratio"] = force_ratio(ct, surface)
+        frame.log["bonds/mobilised"] = np.asarray(ct.mobilised, dtype=np.uint8)
     for k, v in (log or {}).items():
         exact = isinstance(v, (int, np.integer)) and not isinstance(v, bool)
         frame.log[f"roughjam/{k}"] = np.atleast_1d(np.asarray(v, np.int64 if exact else np.float64))
@@ -126,8 +180,10 @@ def write_gsd(packing: Packing, path: str | os.PathLike) -> Path:
     """Write one packing as a one-frame GSD file (HOOMD schema), atomically."""
     import gsd.hoomd
 
-    ct = packing.analysis.contacts if packing.analysis is not None else None
-    frame = gsd_frame(packing.config, packing.steps, ct, packing_log(packing))
+    a = packing.analysis
+    rattler = a.rattler if a is not None else np.zeros(packing.config.N, dtype=bool)
+    frame = gsd_frame(packing.config, packing.steps, None if a is None else a.contacts,
+                      packing_log(packing), packing.surface, rattler)
     path = Path(path)
     with atomic_path(path) as tmp:
         with gsd.hoomd.open(tmp, mode="w") as f:
@@ -146,7 +202,8 @@ def xyz_atoms(packing: Packing):
     L = c.box_length
     atoms = Atoms(numbers=np.zeros(c.N, dtype=int),
                   positions=np.c_[np.mod(c.positions, L), np.zeros(c.N)],
-                  cell=[[L, 0, 0], [0, L, 0], [0, 0, 0]], pbc=[True, True, False])
+                  cell=[[L, 0, 0], [0, L, 0], [0, 0, 2.0 * float(c.radii.max())]],
+                  pbc=[True, True, False])
     atoms.new_array("type", np.array(TYPES)[typeid(c.radii)])
     atoms.new_array("radius", np.asarray(c.radii, dtype=np.float64))
     atoms.new_array("angle", np.asarray(c.angles, dtype=np.float64))
@@ -245,7 +302,7 @@ class GsdTrajectory:
         log = dict(phi=info.get("phi", config.phi),
                    energy_per_particle=info.get("energy_per_particle", np.nan),
                    step=step, flips=info.get("flips", 0), event=EVENTS.index(event))
-        self._file.append(gsd_frame(config, step, ct, log))
+        self._file.append(gsd_frame(config, step, ct, log, self.surface))
         self._last_step = step
         self.frames += 1
 

@@ -70,7 +70,11 @@ def n_coordinates(surface) -> int:
 
 @runtime_checkable
 class Surface(Protocol):
-    """A particle surface r(theta) = R (1 + f(theta)) of period pi in theta.
+    """A rough surface: a profile f(theta) (period pi) in the pair overlap
+    h_ij = r_ij - (R_i + R_j)(1 - f(omega_ij)).
+
+    f > 0 lets the centres come closer before they touch, so the outline that a point
+    probe (R_j -> 0) touches is r(theta) = R (1 - f(theta)) (``draw.body_outline``).
 
     Attributes:
         profile: stable name of the model ("triangle", "sine"), stored in files.
