@@ -279,3 +279,41 @@ def test_mobilised_contacts_are_marked_at_their_contact_points(rough):
         point = seg[k][0] + R[ct.i[k]] / (R[ct.i[k]] + R[ct.j[k]]) * (seg[k][1] - seg[k][0])
         assert np.min(np.hypot(*(dots - point).T)) < 1e-12
     assert len(images) == len(idx)
+
+
+# ---------------------------------------------------------------- key, labels, Jupyter
+
+
+def test_key_names_what_is_drawn_and_axes_are_labelled(rough, smooth):
+    ax = rendered(draw_packing(rough))
+    legend = ax.get_legend()
+    assert legend is not None and legend.get_gid() == "key"
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels[:5] == ["small disk", "large disk", "rattler", "periodic image",
+                          labels[4]] and labels[4].startswith("contact, width")
+    assert labels[-1] == "mobilised contact"
+    assert ax.get_xlabel().startswith("$x$") and "R_S = 0.5" in ax.get_xlabel()
+    assert ax.get_ylabel() == "$y$"
+    plain = draw_packing(smooth, forces=False).get_legend()
+    assert [t.get_text() for t in plain.get_texts()][:2] == ["small disk", "large disk"]
+    assert not any("contact" in t.get_text() for t in plain.get_texts())
+    assert draw_packing(rough, key=False).get_legend() is None
+
+
+def test_packing_shows_a_short_repr_and_a_picture(rough):
+    from matplotlib.figure import Figure
+
+    text = repr(rough)
+    m = rough.analysis.measurements
+    assert len(text) < 200 and "\n" not in text
+    assert text.startswith("Packing(jammed, triangle n=10 mu=1 eps=0.1, N=128, seed=0")
+    assert f"z_J={m.z_J:.3f}" in text
+    fig = rough.draw(forces=False)
+    assert isinstance(fig, Figure) and fig.axes[0].get_legend() is not None
+    png = rough._repr_png_()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    img = imread(io.BytesIO(png))
+    assert img.shape[0] > 300 and img[..., :3].std() > 0.05         # not blank
+    assert draw_packing(rough).figure._repr_png_()[:4] == b"\x89PNG"
+    failed = Packing(rough.config, rough.surface, rough.params, 0, "failed", "budget")
+    assert repr(failed).startswith("Packing(failed,") and "reason='budget'" in repr(failed)

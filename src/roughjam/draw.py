@@ -22,9 +22,15 @@ pyplot state) with one collection per kind of object:
   mobilised  -- a dot at the contact point of each mobilised contact (so that weak
                 ones show), on its segment and on its wrapped copy.
   box        -- the periodic box [0, L]^2.
+  key        -- a legend (gid "key") of what is drawn: small and large disks, rattlers,
+                periodic images, contact lines (width proportional to f_n) and
+                mobilised contacts; the axes are labelled x and y, in the units of the
+                radii (R_S, R_L).
 
 Collections carry ``gid`` labels ("particles", "particle-images", "angles",
 "forces", "force-images", "mobilised", "box") so that they can be found on the Axes.
+The Figure is a ``PackingFigure``: a matplotlib Figure that Jupyter shows as a PNG
+without pyplot or ``%matplotlib inline``.
 """
 from __future__ import annotations
 
@@ -39,6 +45,8 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.collections import LineCollection, PolyCollection
 from matplotlib.colors import Normalize, to_rgba
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from .model import Configuration
 from .protocol import Packing
@@ -170,6 +178,20 @@ def particle_faces(radii: np.ndarray, rattler: np.ndarray):
 # ---------------------------------------------------------------- drawing
 
 
+class PackingFigure(Figure):
+    """A matplotlib Figure that shows itself in Jupyter (``_repr_png_``), no pyplot needed."""
+
+    def _repr_png_(self) -> bytes:
+        import io
+
+        buffer = io.BytesIO()
+        self.savefig(buffer, format="png", dpi=REPR_DPI)
+        return buffer.getvalue()
+
+
+REPR_DPI = 80
+
+
 @dataclass(frozen=True)
 class Region:
     """A zoom window [x0, x1] x [y0, y1] in box units (x0 < x1, y0 < y1)."""
@@ -257,10 +279,41 @@ def title(packing: Packing) -> str:
             f"$n_m = {m.n_m:.3f}$")
 
 
+def key_handles(packing: Packing, rattler, images: bool, forces: bool, outlines: bool):
+    """Legend handles of what ``draw_packing`` draws (only the kinds present)."""
+    handles = []
+    if outlines:
+        handles += [Patch(facecolor=FACE_SMALL, edgecolor=EDGE, label="small disk"),
+                    Patch(facecolor=FACE_LARGE, edgecolor=EDGE, label="large disk")]
+        if rattler.any():
+            handles.append(Patch(facecolor="none", edgecolor=RATTLER_EDGE, linestyle=(0, (2, 1.5)),
+                                 label="rattler"))
+        if images:
+            handles.append(Patch(facecolor=FACE_LARGE, edgecolor=EDGE, alpha=IMAGE_ALPHA,
+                                 label="periodic image"))
+    if forces and packing.analysis is not None and len(packing.analysis.contacts):
+        top = float(packing.analysis.contacts.f_n.max())
+        colour = "k" if packing.surface.smooth else colormaps[FORCE_CMAP](0.5)
+        handles.append(Line2D([], [], color=colour, linewidth=MAX_FORCE_WIDTH,
+                              label=f"contact, width $\\propto f_n$ (max {top:.2g})"))
+        if packing.analysis.contacts.mobilised.any():
+            handles.append(Line2D([], [], color=MOBILISED_COLOUR, marker="o", linestyle="none",
+                                  markeredgecolor="white", label="mobilised contact"))
+    return handles
+
+
+def axis_labels(packing: Packing) -> tuple[str, str]:
+    """x and y labels: lengths in the units of the radii."""
+    R = packing.config.radii
+    unit = f"units with $R_S = {R.min():g}$" + (f", $R_L = {R.max():g}$" if R.max() > R.min()
+                                                else "")
+    return f"$x$ ({unit})", "$y$"
+
+
 def draw_packing(packing: Packing, ax=None, *, forces: bool = True, outlines: bool = True,
                  region: Region | tuple | None = None, colorbar: bool = True,
-                 show_title: bool = True):
-    """Draw a packing on ``ax`` (a new 6 x 5.4 inch Figure's Axes when None); return ax.
+                 show_title: bool = True, key: bool = True):
+    """Draw a packing on ``ax`` (a new 6 x 6 inch ``PackingFigure``'s Axes when None); return ax.
 
     Args:
         packing: a ``protocol.Packing`` (``storage.load_packing``); the force network
@@ -271,9 +324,10 @@ def draw_packing(packing: Packing, ax=None, *, forces: bool = True, outlines: bo
             largest radius on each side.
         colorbar: add a colour bar of |f_t / (mu f_n)| (rough surfaces, with forces).
         show_title: title with the surface, N, seed, phi_J, z_J and n_m.
+        key: a legend below the box of the kinds of objects drawn.
     """
     if ax is None:
-        ax = Figure(figsize=(6.0, 5.4), layout="constrained").subplots()
+        ax = PackingFigure(figsize=(6.0, 6.0), layout="constrained").subplots()
     c = packing.config
     L = c.box_length
     centres = wrapped(c)
@@ -295,6 +349,17 @@ def draw_packing(packing: Packing, ax=None, *, forces: bool = True, outlines: bo
     ax.set_ylim(r.y0, r.y1)
     ax.set_aspect("equal")
     ax.tick_params(labelsize="small")
+    xlabel, ylabel = axis_labels(packing)
+    ax.set_xlabel(xlabel, fontsize="small")
+    ax.set_ylabel(ylabel, fontsize="small")
+    if key:
+        images = outlines and any(cl.get_gid() == "particle-images" and len(cl.get_paths())
+                                  for cl in ax.collections)
+        handles = key_handles(packing, rattler, images, forces, outlines)
+        if handles:
+            legend = ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1),
+                               ncols=3, fontsize="x-small", frameon=False)
+            legend.set_gid("key")
     if show_title:
         ax.set_title(title(packing), fontsize="medium")
     if mappable is not None and colorbar:

@@ -134,6 +134,32 @@ class Packing:
     def jammed(self) -> bool:
         return self.status == "jammed"
 
+    # ------------------------------------------------------------ display (Jupyter)
+
+    def __repr__(self) -> str:
+        """One line: status, model and its parameters, N, seed, phi and z_J, n_m if jammed."""
+        attrs = {k: v for k, v in self.surface.to_attrs().items() if k != "profile"}
+        model = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                         for k, v in list(attrs.items())[:3])
+        head = f"Packing({self.status}, {self.surface.profile} {model}, N={self.config.N}, seed={self.seed}"
+        if self.analysis is None:
+            why = f", reason={self.reason!r}" if self.reason else ""
+            return f"{head}, phi={self.config.phi:.4f}{why})"
+        m = self.analysis.measurements
+        return (f"{head}, phi_J={m.phi_J:.4f}, z_J={m.z_J:.3f}, n_m={m.n_m:.3f}, "
+                f"rattlers={m.n_rattlers})")
+
+    def draw(self, **options):
+        """``draw.draw_packing(self, **options)``'s Figure (a ``draw.PackingFigure``, which
+        Jupyter shows inline)."""
+        from .draw import draw_packing
+
+        return draw_packing(self, **options).figure
+
+    def _repr_png_(self) -> bytes:
+        """The picture Jupyter shows under the repr: ``draw()`` as PNG bytes."""
+        return self.draw()._repr_png_()
+
     def summary(self) -> dict:
         """Flat JSON-ready record of parameters, status and measurements."""
         out = dict(status=self.status, reason=self.reason, seed=self.seed, N=self.params.N,
