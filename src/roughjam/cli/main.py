@@ -5,7 +5,7 @@ import signal
 import sys
 
 from .. import __version__
-from . import draw, export, figures, jam, pressure, sweep
+from . import draw, example, export, figures, jam, pressure, sweep
 from .usage import Parser, UsageError
 
 
@@ -13,7 +13,7 @@ def build_parser() -> Parser:
     parser = Parser(prog="roughjam", description="Jamming of rough disks (Ikeda et al. 2020).")
     parser.add_argument("--version", action="version", version=f"roughjam {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for module in (jam, sweep, figures, draw, export, pressure):
+    for module in (jam, sweep, figures, draw, export, pressure, example):
         module.add_parser(sub).set_defaults(run=module.run)
     return parser
 
