@@ -122,7 +122,8 @@ def test_gsd_type_shapes_trace_each_type_s_rough_outline(packing, tmp_path):
     shapes = fr.particles.type_shapes
     assert [s["type"] for s in shapes] == ["Polygon", "Polygon"]
     f_of = packing.surface.f
-    for shape, R in zip(shapes, (0.7, 0.5)):              # types L, S
+    for shape in shapes:                  # in units of the radius (OVITO scales by Radius)
+        R = 1.0
         v = np.array(shape["vertices"])
         assert shape["rounding_radius"] == 0 and 512 <= len(v) <= SHAPE_VERTICES
         a = np.arctan2(v[:, 1], v[:, 0])
@@ -142,9 +143,9 @@ def test_fine_roughness_is_a_circle_and_every_model_exports(tmp_path):
         assert p.jammed
         with gsd.hoomd.open(export(p, tmp_path / f"{model.profile}.gsd")) as f:
             fr = f[0]
-        for shape, R in zip(fr.particles.type_shapes, (0.7, 0.5)):
+        for shape in fr.particles.type_shapes:
             v = np.array(shape["vertices"])
-            np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), R, rtol=1e-12)
+            np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), 1.0, rtol=1e-12)
         ct = p.analysis.contacts
         assert fr.bonds.N == len(ct) > 0
         np.testing.assert_array_equal(fr.log["bonds/f_t"], ct.f_t)
@@ -195,11 +196,11 @@ def test_ovito_reads_bond_forces_rattlers_and_shapes(packing, tmp_path):
     np.testing.assert_allclose(bonds["force_ratio"], np.abs(ct.f_t / ct.f_n), rtol=1e-15)
     np.testing.assert_array_equal(bonds["mobilised"], ct.mobilised)
     np.testing.assert_array_equal(data.particles["rattler"], packing.analysis.rattler)
-    for t, R in zip(data.particles.particle_types.types, (0.7, 0.5)):
-        v = t.mesh.get_vertices()                                # the polygon, as a mesh
+    for t in data.particles.particle_types.types:
+        v = t.mesh.get_vertices()              # the polygon as a mesh, OVITO scales it by Radius
         r = np.hypot(v[:, 0], v[:, 1])
-        assert r.max() == pytest.approx(R * (1 + packing.surface.max_f), rel=1e-3)
-        assert r.min() < R                                       # rough, not a disk
+        assert r.max() == pytest.approx(1 + packing.surface.max_f, rel=1e-3)
+        assert r.min() < 1                                       # rough, not a disk
 
 
 def test_ovito_coordination_analysis_accepts_the_xyz_cell(packing, tmp_path):

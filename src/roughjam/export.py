@@ -7,9 +7,9 @@ GSD (``gsd.hoomd``, HOOMD's schema, single precision as HOOMD writes it):
   particles/diameter    (N,) float32: 2 R_i
   particles/types = ["L", "S"], particles/typeid: 0 for R_i > min R (large), 1 for min R
   particles/type_shapes: per type a "Polygon" (counterclockwise vertices, rounding_radius 0)
-      tracing the outline R (1 - f(a)) (cos a, sin a) of that type's radius R, in the
-      particle's frame, so that OVITO draws each particle rotated by its orientation
-      (``shape_vertices``: a circle where the roughness is not visible)
+      tracing the outline (1 - f(a)) (cos a, sin a) in the particle's frame and in units
+      of its radius: OVITO scales a GSD shape by each particle's Radius (diameter / 2) and
+      turns it by its orientation (``shape_vertices``: a circle where max f < 2e-3)
   bonds/types = ["contact", "mobilised"], bonds/group (C, 2) uint32: the pairs (i, j) in
       contact (h_ij < 0: the only true contacts), bonds/typeid 1 for a fully mobilised contact
   log/bonds/f_n, f_t, force_ratio (|f_t / (mu f_n)|) float64 and mobilised uint8, in bond
@@ -84,25 +84,21 @@ def typeid(radii: np.ndarray) -> np.ndarray:
     return (radii == radii.min()).astype(np.uint32)
 
 
-def type_radii(radii: np.ndarray) -> tuple[float, float]:
-    """The radius of each of ``TYPES``: the largest radius (L) and the smallest (S)."""
-    return float(radii.max()), float(radii.min())
-
-
-def shape_vertices(surface, radius: float) -> np.ndarray:
-    """(M, 2) counterclockwise vertices of the outline R (1 - f(a)) (cos a, sin a) of a
-    particle of radius R in its own frame (``draw.body_outline``, at most
+def shape_vertices(surface) -> np.ndarray:
+    """(M, 2) counterclockwise vertices of the outline (1 - f(a)) (cos a, sin a) of a
+    particle of unit radius in its own frame (``draw.body_outline``, at most
     ``SHAPE_VERTICES``; a circle of 96 vertices where max f < 2e-3)."""
     from .draw import body_outline
 
-    return radius * body_outline(surface, max_vertices=SHAPE_VERTICES)
+    return body_outline(surface, max_vertices=SHAPE_VERTICES)
 
 
-def type_shapes(radii: np.ndarray, surface) -> list[dict]:
+def type_shapes(surface) -> list[dict]:
     """HOOMD's shape of each of ``TYPES``: {"type": "Polygon", "rounding_radius": 0,
-    "vertices": [[x, y], ...]} (gsd's particles/type_shapes)."""
-    return [{"type": "Polygon", "rounding_radius": 0.0,
-             "vertices": shape_vertices(surface, r).tolist()} for r in type_radii(radii)]
+    "vertices": [[x, y], ...]} in units of the particle's radius (gsd's
+    particles/type_shapes; OVITO multiplies it by each particle's Radius)."""
+    vertices = shape_vertices(surface).tolist()
+    return [{"type": "Polygon", "rounding_radius": 0.0, "vertices": vertices} for _ in TYPES]
 
 
 def force_ratio(ct, surface) -> np.ndarray:
@@ -144,7 +140,7 @@ def gsd_frame(config: Configuration, step: int = 0, ct=None, log: dict | None = 
     p.orientation = quaternion(config.angles)
     p.diameter = 2.0 * config.radii
     if surface is not None:
-        p.type_shapes = type_shapes(config.radii, surface)
+        p.type_shapes = type_shapes(surface)
     if ct is not None:
         frame.bonds.N = len(ct)
         frame.bonds.types = list(BOND_TYPES)
