@@ -12,12 +12,14 @@ theme:
 
 nav:
   - Overview: index.md
+  - Tutorial (notebook): tutorial.ipynb
   - The model: model.md
   - The jamming protocol: protocol.md
   - Minimisers: minimisers.md
   - Packing files: file-format.md
   - Sweeps: sweeps.md
   - Drawing and export: drawing.md
+  - Analysing with freud and OVITO: analysing.md
   - The Coulomb baseline: coulomb.md
   - Mechanics: mechanics.md
   - Reproducing the paper: reproduction.md
@@ -32,9 +34,18 @@ markdown_extensions:
       permalink: true
   - pymdownx.highlight
   - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 
 plugins:
   - search
+  - mkdocs-jupyter:
+      execute: true
+      include: ["*.ipynb"]
   - mkdocstrings:
       default_handler: python
       handlers:
