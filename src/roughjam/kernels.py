@@ -19,9 +19,10 @@ components f_n = -h and f_t = h R f'(omega) / r, hence
 skipped and h = r - R exactly: harmonic disks.
 
 The profile f is chosen by ``profile(omega, params)``, the one dispatch on the
-surface model: the namedtuple type of ``params`` (``Surface.params``) selects its
-kernel when numba compiles the caller, so each kernel is compiled once per model and
-cached, and no branch on the model is left in the loops.
+surface model: the namedtuple type of ``params`` (``Surface.params``) selects the
+``KERNEL`` of the surface in ``surfaces.PROFILES`` whose ``params`` have that type, when
+numba compiles the caller, so each kernel is compiled once per model and cached, and no
+branch on the model is left in the loops.
 """
 from __future__ import annotations
 
@@ -34,17 +35,18 @@ from numba.extending import overload
 
 from .neighbours import (ARC, COS, D_X, D_Y, F_X, F_Y, G, INV_R, M_X, M_Y, R_SUM,
                          SERIES_OK, SIN, THETA_REF, V)
-from .surfaces.sine import SineParams, sine_kernel
-from .surfaces.triangle import TriangleParams, triangle_kernel
+from .surfaces import PROFILES
 
-# the surface models' compiled profiles, by the type of their parameters
-PROFILE_KERNELS = {TriangleParams: triangle_kernel, SineParams: sine_kernel}
+
+def profile_kernels() -> dict:
+    """The surfaces' compiled profiles, by the type of their parameters (``params``)."""
+    return {cls.PARAMS: cls.KERNEL for cls in PROFILES.values()}
 
 
 def profile(omega, params):
     """(f, f', f'') at omega of the surface whose kernel parameters are ``params``.
 
-    Compiled code only: numba picks the kernel from ``PROFILE_KERNELS`` by the
+    Compiled code only: numba picks the kernel from ``profile_kernels`` by the
     namedtuple type of ``params``.
     """
     raise TypeError("kernels.profile is callable from compiled code only")
@@ -52,8 +54,9 @@ def profile(omega, params):
 
 @overload(profile, inline="always")
 def _profile(omega, params):
-    if isinstance(params, types.BaseNamedTuple) and params.instance_class in PROFILE_KERNELS:
-        kernel = PROFILE_KERNELS[params.instance_class]
+    kernels = profile_kernels()
+    if isinstance(params, types.BaseNamedTuple) and params.instance_class in kernels:
+        kernel = kernels[params.instance_class]
         return lambda omega, params: kernel(omega, params)
     return None
 

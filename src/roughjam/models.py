@@ -29,7 +29,7 @@ from .analysis import analyse as rough_analyse
 from .coulomb import CoulombModel
 from .minimisers import make_minimiser
 from .model import contacts as rough_contacts
-from .surfaces import SineSurface, TriangleSurface
+from .surfaces import PROFILES, TriangleSurface
 from .system import System
 
 # what a model may declare: files for viewers, trajectories, the Hessian and moduli,
@@ -75,10 +75,22 @@ COULOMB = Plug(engine=coulomb.engine,
                                                                                  dataset),
                read_state=lambda model, f, config: coulomb.read_state(f, config))
 
-PLUGS: dict[type, Plug] = {TriangleSurface: ROUGH, SineSurface: ROUGH, CoulombModel: COULOMB}
+# the registry: every rough surface of surfaces.PROFILES, then the other models
+PLUGS: dict[type, Plug] = {**{cls: ROUGH for cls in PROFILES.values()}, CoulombModel: COULOMB}
 MODELS: dict[str, type] = {cls.key: cls for cls in PLUGS}
 DEFAULT = TriangleSurface.key       # the paper's model, where none is named
 LEGACY = "rough"                    # 0.2.0's word for a rough surface (its profile named apart)
+
+
+def register(cls: type, code: Plug = ROUGH) -> None:
+    """Add a model at run time, as a line in ``PLUGS`` (and, for a rough surface, in
+    ``surfaces.PROFILES``) does in the source; ValueError if its key is taken."""
+    if cls.key in MODELS:
+        raise ValueError(f"model {cls.key!r} is registered already")
+    PLUGS[cls] = code
+    MODELS[cls.key] = cls
+    if code is ROUGH:
+        PROFILES[cls.key] = cls
 
 
 def plug(model) -> Plug:

@@ -66,6 +66,8 @@ class Surface(Protocol):
     """
 
     key: ClassVar[str]
+    PARAMS: ClassVar[type]  # the namedtuple type of ``params``: it selects KERNEL
+    KERNEL: ClassVar        # the compiled profile (omega, params) -> (f, f', f'')
     FIELDS: ClassVar[dict[str, type]]
 
     @property

@@ -39,6 +39,9 @@ class SineSurface(RoughModel):
     mu: float = 1.0
 
     key: ClassVar[str] = "sine"
+    PARAMS: ClassVar = SineParams                 # the type of ``params``
+    KERNEL: ClassVar = sine_kernel                # (omega, SineParams) -> f, f', f''
+
     TITLE: ClassVar[str] = "sine"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float}
     REQUIRED: ClassVar[tuple] = ("n", "mu")

@@ -72,6 +72,9 @@ class TriangleSurface(RoughModel):
     eps: float = 0.1
 
     key: ClassVar[str] = "triangle"
+    PARAMS: ClassVar = TriangleParams             # the type of ``params``
+    KERNEL: ClassVar = triangle_kernel            # (omega, TriangleParams) -> f, f', f''
+
     TITLE: ClassVar[str] = "triangle"
     FIELDS: ClassVar[dict] = {"n": int, "mu": float, "eps": float}
     REQUIRED: ClassVar[tuple] = ("n", "mu", "eps")
