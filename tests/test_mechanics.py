@@ -3,7 +3,9 @@ import pytest
 import scipy.linalg
 
 from roughjam import Configuration, SineSurface, TriangleSurface, evaluate
+from roughjam.analysis import analyse
 from roughjam.mechanics import hessian, mechanical_coordinates, moduli, moduli_of, modes
+from roughjam.model import contacts
 from roughjam.pressure import compress
 from roughjam.protocol import JamParams, jam
 
@@ -85,19 +87,101 @@ def test_frictionless_jammed_packing_has_only_the_translations_as_zero_modes(fri
     assert m.eigenvalues[2] > 1e3 * np.abs(m.eigenvalues[:2]).max()
 
 
+def overlap(config, surface, a, b):
+    """h of the pair (a, b), or None if they do not touch."""
+    ct = contacts(config, surface)
+    sel = ((ct.i == a) & (ct.j == b)) | ((ct.i == b) & (ct.j == a))
+    return ct.h[sel][0] if sel.any() else None
+
+
+def touching_rattler(config, surface, h=-1e-9):
+    """The configuration with one rattler moved (the network unchanged) so that it overlaps
+    one network particle by h and nothing else: (config, rattler, partner)."""
+    a0 = analyse(config, surface)
+    pos, L = np.array(config.positions), config.box_length
+    for r in np.flatnonzero(a0.rattler):
+        for j in np.flatnonzero(~a0.rattler):
+            for theta in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+                n = np.array([np.cos(theta), np.sin(theta)])
+
+                def at(dist):       # x_j - x_r = dist n, so h is linear in dist (slope 1)
+                    q = pos.copy()
+                    q[r] = (pos[j] - dist * n) % L
+                    return Configuration(q, config.angles, config.radii, L)
+                R = config.radii[r] + config.radii[j]
+                lo, hi = 0.8 * R, 1.2 * R
+                if overlap(at(lo), surface, r, j) is None:
+                    continue
+                for _ in range(60):     # hi -> the distance where h = 0
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if overlap(at(mid), surface, r, j) is not None else (lo, mid)
+                c = at(hi + h)
+                ct = contacts(c, surface)
+                if (((ct.i == r) | (ct.j == r)).sum() == 1
+                        and np.array_equal(analyse(c, surface).rattler, a0.rattler)):
+                    assert abs(overlap(c, surface, r, j) / h - 1) < 1e-4
+                    return c, r, j
+    raise AssertionError("no rattler can touch the network alone")
+
+
+def without_rattlers(config, rattler):
+    k = ~np.asarray(rattler)
+    return Configuration(config.positions[k], config.angles[k], config.radii[k],
+                         config.box_length)
+
+
 @pytest.mark.parametrize("which", ["frictionless", "rough"])
 def test_rattlers_carry_only_zero_modes(which, request):
+    """Full Hessian of the network (rattlers' contacts left out), with a rattler that keeps
+    an overlap h = -1e-9 with the network: the zero modes are the translations, every
+    rattler coordinate and (mu = 0) every s."""
     p = request.getfixturevalue(which)
+    c, _, _ = touching_rattler(p.config, p.surface)
     rattler = p.analysis.rattler
     assert rattler.any()
-    H = hessian(p.config, p.surface).toarray()
+    H = hessian(c, p.surface, rattler).toarray()
     w, v = scipy.linalg.eigh(H)
     zero = np.abs(w) < 1e-9 * np.abs(w).max()
     on_rattlers = np.repeat(rattler, 3)
     assert np.abs(v[on_rattlers][:, ~zero]).max() < 1e-10
-    m = modes(p.config, p.surface, p.analysis)
+    m = modes(c, p.surface)
+    assert m.n_zero == m.n_translation == 2 and m.n_floppy == m.counting == 0
     per = 2 if p.surface.smooth else 3
-    assert zero.sum() == m.n_zero + 3 * p.config.N - per * (p.config.N - rattler.sum())
+    assert zero.sum() == 2 + 3 * rattler.sum() + (3 - per) * (p.config.N - rattler.sum())
+
+
+@pytest.mark.parametrize("which", ["frictionless", "rough"])
+def test_a_rattler_touching_the_network_changes_no_mode_and_no_modulus(which, request):
+    """Modes and moduli with a rattler overlapping the network by h = -1e-9 are those of the
+    configuration with its rattlers deleted."""
+    p = request.getfixturevalue(which)
+    c, r, j = touching_rattler(p.config, p.surface)
+    a = analyse(c, p.surface)
+    d = without_rattlers(c, a.rattler)
+    ad = analyse(d, p.surface)
+    assert not ad.rattler.any()
+    ours, ref = modes(c, p.surface, a), modes(d, p.surface, ad)
+    assert ours.n_zero == ref.n_zero == 2 and ours.n_translation == 2
+    assert np.allclose(ours.eigenvalues, ref.eigenvalues, rtol=1e-10,
+                       atol=1e-12 * ref.eigenvalues.max())
+    mo, mref = moduli_of(c, p.surface, a), moduli_of(d, p.surface, ad)
+    for f in ("bulk", "shear_simple", "shear_pure", "bulk_affine", "pressure"):
+        assert getattr(mo, f) == pytest.approx(getattr(mref, f), rel=1e-9), f
+
+
+def test_moduli_with_a_touching_rattler_equal_finite_strain_moduli():
+    """A compressed frictionless state, a rattler moved to overlap the network by 1e-9: the
+    moduli equal those of a finite strain of the box with the rattlers deleted."""
+    s = TriangleSurface(n=2, mu=0.0, eps=0.25)
+    state = compress(jam(s, JamParams(N=32), seed=0), [1e-3])[0]
+    assert state.analysis.rattler.any()
+    c, _, _ = touching_rattler(state.config, s)
+    a = analyse(c, s)
+    m = moduli_of(c, s, a)
+    B, G_simple, G_pure, residual = finite_strain_moduli(c, s, a.rattler, delta=1e-9)
+    assert residual < 1e-13
+    for ours, ref in ((m.bulk, B), (m.shear_simple, G_simple), (m.shear_pure, G_pure)):
+        assert abs(ours - ref) <= 0.01 * abs(ref)
 
 
 def test_zero_modes_match_the_counting_argument_on_a_rough_packing(rough):

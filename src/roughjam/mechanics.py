@@ -14,6 +14,12 @@ from d(theta)/dd = t / r and d2(theta)/dd2 = -(n t^T + t n^T) / r^2; x_j enters 
 +d and x_i through -d.  With v(h) = h^2 / 2 (h < 0) the pair's 6 x 6 block of the Hessian
 of V is d2v = grad h grad h^T + h d2h (``hessian``).
 
+Rattlers (``analysis.find_rattlers``) take their contacts with them: V_net is the sum over the
+contacts between non-rattlers only, so a rattler that keeps a tiny overlap with the network
+(h ~ -1e-13 after a minimisation) does not pin a network particle to a fixed point.  Modes
+and moduli are those of V_net on the non-rattlers' coordinates, which are the modes and
+moduli of the configuration with its rattlers deleted.
+
 Elastic moduli (``moduli``): the box is deformed by exp(gamma E) at fixed reduced
 coordinates, so every pair vector moves affinely, d(gamma) = exp(gamma E) d, while the s_i
 stay fixed (theta_ij turns under a shear, not under a dilation).  Per contact
@@ -22,7 +28,7 @@ stay fixed (theta_ij turns under a shear, not under a dilation).  Per contact
     d2h/dgamma2      = (E d)^T grad_dd h (E d) + grad_d h . E^2 d
     d2h/dd dgamma    = grad_dd h E d + E^T grad_d h,     d2h/ds dgamma = -(f''/r) t . E d
 
-and d2V/dgamma2 relaxed = sum_c [(dh/dgamma)^2 + h d2h/dgamma2] - Xi^T H^+ Xi, with
+and dV/dgamma = sum_c h dh/dgamma, d2V/dgamma2 relaxed = sum_c [(dh/dgamma)^2 + h d2h/dgamma2] - Xi^T H^+ Xi, with
 Xi = d2V/dq dgamma = -dF/dgamma.  E = I (dilation, gamma = ln lambda, A = A_0 e^{2 gamma}),
 E = [[0, 1], [0, 0]] (simple shear), E = diag(1, -1) (pure shear); then
 
@@ -30,7 +36,8 @@ E = [[0, 1], [0, 0]] (simple shear), E = diag(1, -1) (pure shear); then
     G_simple = (d2V/dgamma2) / A = d sigma_xy / dgamma,
     G_pure = (d2V/dgamma2) / (4 A) = d(sigma_xx - sigma_yy) / dgamma / 4,
 
-with sigma_ab = (1/A) sum_c h (grad_d h)_a d_b the virial stress (p = -tr sigma / 2).
+with sigma_ab = (1/A) sum_c h (grad_d h)_a d_b the virial stress (p = -tr sigma / 2
+= -(dV/dgamma at E = I) / (2 A), the network's pressure).
 """
 from __future__ import annotations
 
@@ -120,9 +127,11 @@ def _h_derivatives(p, g, H):
 
 
 @nb.njit(cache=True)
-def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, ci, cj, diag, off):
-    """3 x 3 blocks of d2V = grad h grad h^T + h d2h: ``diag[i]`` sums the (i, i) blocks
-    of i's contacts, ``off[c]`` is the (i, j) block of contact c = (ci[c], cj[c]).
+def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, network, ci, cj, diag,
+                    off):
+    """3 x 3 blocks of d2V = grad h grad h^T + h d2h summed over the contacts (h < 0) with
+    both particles in ``network`` (bool, N): ``diag[i]`` sums the (i, i) blocks of i's
+    contacts, ``off[c]`` is the (i, j) block of contact c = (ci[c], cj[c]).
     Returns the number of contacts."""
     p = np.zeros(13)
     g = np.zeros(6)
@@ -131,6 +140,8 @@ def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, ci, cj, diag
     m = 0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
+        if not (network[i] and network[j]):
+            continue
         h = _pair(i, j, pos, arc, rad, L, params, rough, p)
         if h >= 0.0:
             continue
@@ -185,14 +196,17 @@ def _put_block(i, j, block, transpose, fill, start, count, data, indices):
 
 
 @nb.njit(cache=True)
-def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
-    """Affine d2V/dgamma2 (returned) and Xi = d2V/dq dgamma (``xi``, N x 3) for the
-    deformation exp(gamma E); see the module docstring."""
+def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, network, E, xi):
+    """(dV/dgamma, affine d2V/dgamma2) (returned) and Xi = d2V/dq dgamma (``xi``, N x 3)
+    for the deformation exp(gamma E), summed over the contacts with both particles in
+    ``network`` (bool, N); see the module docstring."""
     p = np.zeros(13)
     xi[:, :] = 0.0
-    total = 0.0
+    first, total = 0.0, 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
+        if not (network[i] and network[j]):
+            continue
         h = _pair(i, j, pos, arc, rad, L, params, rough, p)
         if h >= 0.0:
             continue
@@ -202,6 +216,7 @@ def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
         dh = gx * ex + gy * ey
         d2h = (ex * (p[5] * ex + p[6] * ey) + ey * (p[6] * ex + p[7] * ey)
                + gx * e2x + gy * e2y)
+        first += h * dh
         total += dh * dh + h * d2h
         # d2h / dd dgamma = grad_dd h E d + E^T grad_d h; d2h / ds dgamma = (d2h/dd ds) . E d
         mx = p[5] * ex + p[6] * ey + E[0, 0] * gx + E[1, 0] * gy
@@ -213,7 +228,7 @@ def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
         xi[i, 1] -= gy * dh + h * my
         xi[i, 2] += p[4] * dh + h * ms
         xi[j, 2] += p[4] * dh + h * ms
-    return total
+    return first, total
 
 
 def _pairs(config: Configuration, surface: Surface):
@@ -225,21 +240,28 @@ def _pairs(config: Configuration, surface: Surface):
     return pos, plist.pairs, plist.count
 
 
-def _kernel_args(config: Configuration, surface: Surface) -> tuple:
+def _kernel_args(config: Configuration, surface: Surface, rattler=None) -> tuple:
+    """The kernels' leading arguments, up to ``network`` (the non-rattlers; all particles
+    when ``rattler`` is None)."""
     pos, pairs, count = _pairs(config, surface)
     arc = np.ascontiguousarray(config.radii * config.angles)
+    network = (np.ones(config.N, np.bool_) if rattler is None
+               else np.ascontiguousarray(~np.asarray(rattler, np.bool_)))
     return (pos, arc, np.ascontiguousarray(config.radii), config.box_length, pairs, count,
-            surface.params, not surface.smooth)
+            surface.params, not surface.smooth, network)
 
 
-def hessian(config: Configuration, surface: Surface) -> scipy.sparse.csr_matrix:
+def hessian(config: Configuration, surface: Surface,
+            rattler: np.ndarray | None = None) -> scipy.sparse.csr_matrix:
     """The exact Hessian d2V/dq2 (3N x 3N, CSR) in q = (x_0, y_0, s_0, x_1, ...), s_i = R_i u_i.
 
     Contacts (h < 0) only; each adds the block grad h grad h^T + h d2h (module docstring).
-    On smooth surfaces (mu = 0) the s rows and columns are zero.  Assembled as 3 x 3 blocks
-    in compiled code (``_hessian_blocks``, ``_csr_arrays``), linear in N.
+    With the mask ``rattler`` (N,) the contacts that touch a rattler are left out: the
+    Hessian of V_net, whose rattler rows and columns are zero.  On smooth surfaces (mu = 0)
+    the s rows and columns are zero.  Assembled as 3 x 3 blocks in compiled code
+    (``_hessian_blocks``, ``_csr_arrays``), linear in N.
     """
-    args = _kernel_args(config, surface)
+    args = _kernel_args(config, surface, rattler)
     N, npairs = config.N, args[5]
     ci, cj = np.empty(npairs, np.int64), np.empty(npairs, np.int64)
     diag, off = np.empty((N, 3, 3)), np.empty((npairs, 3, 3))
@@ -317,7 +339,7 @@ def modes(config: Configuration, surface: Surface, analysis=None,
     if analysis.rattler.all():
         raise ValueError("packing must have non-rattlers (every particle is a rattler)")
     coords = mechanical_coordinates(surface, analysis.rattler)
-    H = hessian(config, surface)[coords][:, coords]
+    H = hessian(config, surface, analysis.rattler)[coords][:, coords]
     w, v, scale = _spectrum(H, k)
     zero = np.abs(w) < ZERO_MODE_TOL * scale
     T = translations(coords)
@@ -333,7 +355,8 @@ class Moduli:
     """Zero-temperature linear-response moduli (per unit area) and their affine parts.
 
     bulk = -dp/d ln A, shear_simple = d sigma_xy/dgamma, shear_pure = d(sigma_xx -
-    sigma_yy)/dgamma / 4 (module docstring); ``*_affine`` without the non-affine relaxation.
+    sigma_yy)/dgamma / 4 (module docstring); ``*_affine`` without the non-affine relaxation;
+    ``pressure`` the virial pressure of the network (contacts between non-rattlers).
     """
 
     bulk: float
@@ -371,19 +394,20 @@ def _relaxed_solver(H: scipy.sparse.csr_matrix, coords: np.ndarray):
 
 def moduli_of(config: Configuration, surface: Surface, analysis) -> Moduli:
     """B, G_simple, G_pure of a force-balanced configuration; ``analysis`` (``analyse``)
-    gives the rattlers, which are excluded, and the virial pressure p."""
+    gives the rattlers, which are excluded with their contacts (V_net, module docstring).
+    The pressure p is that of the network, -(dV_net/dgamma at E = I) / (2 A)."""
     if analysis.rattler.all():
         raise ValueError("packing must have non-rattlers (every particle is a rattler)")
-    args = _kernel_args(config, surface)
+    args = _kernel_args(config, surface, analysis.rattler)
     coords = mechanical_coordinates(surface, analysis.rattler)
-    solve = _relaxed_solver(hessian(config, surface), coords)
+    solve = _relaxed_solver(hessian(config, surface, analysis.rattler), coords)
     A = config.box_length**2
     xi = np.zeros((config.N, 3))
     out = {}
     for name, E in STRAINS.items():
-        affine = _strain_entries(*args, np.ascontiguousarray(E), xi)
-        out[name] = (affine, affine - solve(xi.ravel()[coords]))
-    p = analysis.measurements.pressure
+        first, affine = _strain_entries(*args, np.ascontiguousarray(E), xi)
+        out[name] = (affine, affine - solve(xi.ravel()[coords]), first)
+    p = -out["dilation"][2] / (2 * A)
     return Moduli(out["dilation"][1] / (4 * A) + p, out["simple"][1] / A,
                   out["pure"][1] / (4 * A), out["dilation"][0] / (4 * A) + p,
                   out["simple"][0] / A, out["pure"][0] / (4 * A), p)
