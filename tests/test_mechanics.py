@@ -203,6 +203,30 @@ def test_sparse_lowest_modes_match_dense(frictionless):
     assert sparse.n_zero == 2
 
 
+@pytest.mark.parametrize("which", ["frictionless", "rough"])
+def test_sparse_rank_of_the_equilibrium_matrix_equals_the_dense_rank(which, request):
+    """The Gram-matrix rank (used above DENSE_LIMIT) on the jammed packing, and on the
+    same packing with one contact's columns repeated (one more state of self-stress) and
+    with the contacts of one particle removed (its coordinates floppy)."""
+    import roughjam.mechanics as mech
+    from roughjam.analysis import equilibrium_matrix
+    p = request.getfixturevalue(which)
+    A, _ = equilibrium_matrix(p.config, p.surface, p.analysis, sparse=True)
+    dense = np.asarray(A.toarray())
+    assert np.array_equal(dense, equilibrium_matrix(p.config, p.surface, p.analysis)[0])
+    i0 = int(np.flatnonzero(np.abs(dense).sum(axis=1))[3]) // 3
+    cut = np.abs(dense[3 * i0:3 * i0 + 3]).sum(axis=0) == 0
+    cases = [A, scipy.sparse.hstack([A, A[:, :2]]), A[:, np.flatnonzero(cut)]]
+    limit = mech.DENSE_LIMIT
+    mech.DENSE_LIMIT = 10
+    try:
+        sparse = [mech.rank(M) for M in cases]
+    finally:
+        mech.DENSE_LIMIT = limit
+    assert sparse == [np.linalg.matrix_rank(M.toarray()) for M in cases]
+    assert sparse[1] == sparse[0] and sparse[2] < sparse[0]
+
+
 @pytest.mark.parametrize("n, mu, eps, p", [(2, 0.0, 0.25, 1e-3), (10000, 1.0, 0.01, 1e-5),
                                            (100, 1.0, 0.1, 1e-3)])
 def test_moduli_equal_finite_strain_moduli(n, mu, eps, p):
@@ -319,3 +343,45 @@ def test_compressed_states_are_force_balanced_and_denser(rough):
         assert abs(m.pressure / st.target - 1) < 2e-3
         assert st.n_zero_modes >= 2 and np.all(st.lowest_modes > 0)
     assert rough.config.phi < states[0].config.phi < states[1].config.phi
+
+
+def test_a_state_that_is_not_a_minimum_has_no_moduli_and_is_flagged(packing_files, tmp_path,
+                                                                      capsys, monkeypatch):
+    """A minimisation that stops short: no moduli and no modes in the API, the file and the
+    line, and a warning."""
+    import json
+    import roughjam.pressure as P
+    relax = P.Compressor.relax_at
+    monkeypatch.setattr(P.Compressor, "relax_at", lambda self, phi: (relax(self, phi)[0], False))
+    jammed, _ = packing_files
+    out = tmp_path / "out"
+    code, printed = run_cli(["pressure", str(jammed), "--p", "1e-5", "-o", str(out)], capsys)
+    assert code == 0
+    data = json.loads((out / "pressure.json").read_text())
+    (state,) = data["states"]
+    assert not state["converged"] and data["not_converged"] == 1
+    assert all(state[k] is None for k in ("B", "G_simple", "G_pure", "G", "n_zero_modes"))
+    assert state["lowest_modes"] == [] and state["unstable"] == ""
+    assert "NOT CONVERGED" in printed.out and "B =" not in printed.out
+    assert "1 of 1 states are not converged" in printed.err
+    from roughjam.storage import load_packing
+    st = compress(load_packing(jammed), [1e-5])[0]
+    assert st.moduli is None and st.n_zero_modes is None and len(st.lowest_modes) == 0
+
+
+def test_a_negative_modulus_of_a_converged_state_is_flagged(packing_files, tmp_path, capsys,
+                                                            monkeypatch):
+    import dataclasses
+    import json
+    import roughjam.pressure as P
+    real = P.moduli_of
+    monkeypatch.setattr(P, "moduli_of", lambda *a: dataclasses.replace(
+        real(*a), shear_simple=-1e-3, shear_pure=2e-3))
+    jammed, _ = packing_files
+    out = tmp_path / "out"
+    code, printed = run_cli(["pressure", str(jammed), "--p", "1e-5", "-o", str(out)], capsys)
+    assert code == 0
+    data = json.loads((out / "pressure.json").read_text())
+    (state,) = data["states"]
+    assert state["converged"] and state["unstable"] == "G_simple" and data["unstable"] == 1
+    assert "UNSTABLE (G_simple < 0)" in printed.out

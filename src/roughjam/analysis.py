@@ -17,6 +17,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import scipy.sparse
 
 from .model import Configuration, Contacts, Surface, contacts, evaluate
 
@@ -123,7 +124,8 @@ def contact_frames(config: Configuration, analysis: Analysis):
 
     n is the unit vector from i to j, t = (-n_y, n_x), r = |d|; ``columns(vec, torque)``
     is the (3 N', contacts) matrix with +vec on j, -vec on i and ``torque`` on the
-    tau / R rows of both, the rows ordered (F_x, F_y, tau / R) per non-rattler.
+    tau / R rows of both, the rows ordered (F_x, F_y, tau / R) per non-rattler; with
+    ``sparse`` True a ``scipy.sparse.csc_matrix`` of the same entries.
     """
     ct, k = analysis.contacts, analysis.kept
     row = np.cumsum(~analysis.rattler) - 1
@@ -135,7 +137,16 @@ def contact_frames(config: Configuration, analysis: Analysis):
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
     rows, m = 3 * int(row[-1] + 1), np.arange(len(i))
 
-    def columns(vec, torque):
+    def columns(vec, torque, sparse=False):
+        if sparse:
+            tq = np.broadcast_to(torque, m.shape)
+            entries = [(3 * row[j] + a, vec[:, a]) for a in range(2)]
+            entries += [(3 * row[i] + a, -vec[:, a]) for a in range(2)]
+            entries += [(3 * row[i] + 2, tq), (3 * row[j] + 2, tq)]
+            r_, v_ = (np.concatenate(x) for x in zip(*entries))
+            out = scipy.sparse.csc_matrix((v_, (r_, np.tile(m, 6))), shape=(rows, len(i)))
+            out.eliminate_zeros()
+            return out
         out = np.zeros((rows, len(i)))
         for a in range(2):
             out[3 * row[j] + a, m] = vec[:, a]
@@ -147,8 +158,8 @@ def contact_frames(config: Configuration, analysis: Analysis):
     return n, t, r, columns
 
 
-def equilibrium_matrix(config: Configuration, surface: Surface,
-                       analysis: Analysis) -> tuple[np.ndarray, np.ndarray]:
+def equilibrium_matrix(config: Configuration, surface: Surface, analysis: Analysis,
+                       sparse: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(A, f): the force-balance equations of the non-rattlers, A f = (F, tau / R).
 
     Rows: F_x, F_y and tau / R of each non-rattler, in index order.  Columns: the
@@ -166,17 +177,24 @@ def equilibrium_matrix(config: Configuration, surface: Surface,
     force (~0 at force balance).  Each null vector of A is a state of self-stress; A has
     at most 3 N' - 2 independent rows (sum_i F_i = 0 identically), and 3 N' - 2 - rank A
     counts the linear floppy modes (for mu > 0).  The paper's count 2 N_c - N_m >= 3 N' - 1
-    assumes rank A = 3 N' - 2.
+    assumes rank A = 3 N' - 2.  With ``sparse`` True, A is a ``scipy.sparse.csc_matrix``
+    (at most 6 entries a column), for N' in the thousands.
     """
     ct, k = analysis.contacts, analysis.kept
     i, j = ct.i[k], ct.j[k]
     n, t, r, columns = contact_frames(config, analysis)
-    normal = columns(n, 0.0)
+    normal = columns(n, 0.0, sparse)
     f_n, f_t = ct.f_n[k], ct.f_t[k]
     if surface.smooth:
         return normal, f_n
-    tangential = columns(t, -r / (config.radii[i] + config.radii[j]))
+    tangential = columns(t, -r / (config.radii[i] + config.radii[j]), sparse)
     mob = ct.mobilised[k]
-    A = np.hstack([normal[:, ~mob], tangential[:, ~mob],
-                   normal[:, mob] + (f_t[mob] / f_n[mob]) * tangential[:, mob]])
+    ratio = f_t[mob] / f_n[mob]
+    if sparse:
+        A = scipy.sparse.hstack([normal[:, ~mob], tangential[:, ~mob],
+                                 normal[:, mob] + tangential[:, mob] @ scipy.sparse.diags(ratio)],
+                                format="csc")
+    else:
+        A = np.hstack([normal[:, ~mob], tangential[:, ~mob],
+                       normal[:, mob] + ratio * tangential[:, mob]])
     return A, np.concatenate([f_n[~mob], f_t[~mob], f_n[mob]])

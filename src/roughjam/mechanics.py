@@ -56,8 +56,9 @@ from .model import Configuration, check_box
 from .neighbours import PairList
 from .surfaces import Surface, n_coordinates
 
-DENSE_LIMIT = 4000          # dense eigensolver up to this many coordinates
+DENSE_LIMIT = 4000          # dense eigensolver (and dense rank) up to this many coordinates
 ZERO_MODE_TOL = 1e-9        # |lambda| below this times lambda_max counts as a zero mode
+RANK_TOL = 1e-12            # eigenvalues of A A^T below this times its norm count as zero (sparse)
 STRAINS = {"dilation": np.eye(2), "simple": np.array([[0.0, 1.0], [0.0, 0.0]]),
            "pure": np.diag([1.0, -1.0])}
 
@@ -328,12 +329,44 @@ def _spectrum(H: scipy.sparse.csr_matrix, k: int | None):
     return w[order], v[:, order], scale
 
 
+def rank(A: scipy.sparse.spmatrix) -> int:
+    """Rank of the sparse matrix A (m x n): dense ``numpy.linalg.matrix_rank`` while
+    min(m, n) <= DENSE_LIMIT, otherwise from the Gram matrix of the shorter side,
+
+        rank A = m' - z,   z = dim null(M),   M = A A^T (m' = m <= n) or A^T A (m' = n < m),
+
+    whose nullity z (the floppy modes and translations, or the states of self-stress) is
+    small; z counts the eigenvalues lambda < RANK_TOL ||M||_1 (singular values of A below
+    sqrt(RANK_TOL) ||A||), found by shift-invert Lanczos (``eigsh``) at sigma =
+    -1e-7 ||M||_1, k doubled until the k-th lowest is no longer zero.  Rows and columns of
+    zeros are dropped first (the torque rows at mu = 0)."""
+    A = scipy.sparse.csr_matrix(A)
+    A.eliminate_zeros()
+    A = scipy.sparse.csc_matrix(A[np.diff(A.indptr) > 0])
+    A = A[:, np.diff(A.indptr) > 0]
+    if min(A.shape) <= DENSE_LIMIT:
+        return int(np.linalg.matrix_rank(A.toarray()))
+    M = (A @ A.T if A.shape[0] <= A.shape[1] else A.T @ A).tocsc()
+    n = M.shape[0]
+    scale = float(scipy.sparse.linalg.norm(M, 1))
+    k = 16
+    while True:
+        k = min(k, n - 1)
+        w = scipy.sparse.linalg.eigsh(M, k=k, sigma=-1e-7 * scale, which="LM",
+                                      return_eigenvectors=False)
+        z = int(np.sum(w < RANK_TOL * scale))
+        if z < k or k == n - 1:
+            return n - z
+        k *= 2
+
+
 def modes(config: Configuration, surface: Surface, analysis=None,
           k: int | None = None) -> Modes:
     """Eigenmodes of the Hessian restricted to the non-rattlers (``mechanical_coordinates``).
 
     Dense (all modes) up to DENSE_LIMIT coordinates or with ``k`` None; otherwise the lowest
-    ``k`` by shift-invert Lanczos (``eigsh``).  ``analysis`` defaults to ``analyse``.
+    ``k`` by shift-invert Lanczos (``eigsh``).  The counting uses the rank of the sparse
+    equilibrium matrix (``rank``).  ``analysis`` defaults to ``analyse``.
     """
     analysis = analysis or analyse(config, surface)
     if analysis.rattler.all():
@@ -344,10 +377,10 @@ def modes(config: Configuration, surface: Surface, analysis=None,
     zero = np.abs(w) < ZERO_MODE_TOL * scale
     T = translations(coords)
     overlap = np.linalg.svd(T.T @ v[:, zero], compute_uv=False) if zero.any() else np.zeros(0)
-    A, _ = equilibrium_matrix(config, surface, analysis)
-    rank = np.linalg.matrix_rank(A)
+    A, _ = equilibrium_matrix(config, surface, analysis, sparse=True)
+    r = rank(A)
     return Modes(w, v, coords, int(zero.sum()), int(np.sum(overlap > 1 - 1e-6)),
-                 len(coords) - 2 - rank, A.shape[1] - rank)
+                 len(coords) - 2 - r, A.shape[1] - r)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,14 @@ From a jammed packing the box is shrunk (centres moved affinely, angles kept) an
 minimised to the engine's tolerance; the packing fraction of each target p is found by the
 secant method on p(phi) (the first step from the slope dp/dphi = B / phi, B the bulk modulus
 of the packing), to a relative tolerance ``rtol`` in p.  At each target the record holds
-phi, p, z, n_m, the moduli and the lowest vibrational eigenvalues.
+phi, p, z, n_m, the moduli and the lowest vibrational eigenvalues, or, for a state that is
+not a converged minimum at its target, ``converged`` false and no moduli and no modes.  A
+negative modulus of a converged state is a real instability of a packing made at fixed box
+shape (Dagois-Bohy et al., PRL 109, 095703 (2012)); ``unstable`` names those moduli.
+
+FIRE's time step is set for the stiffest contact at the overlaps of the state being
+minimised (``Compressor.relax_at``): at mu > 0 a contact on a rounded corner of the
+profile has the rolling stiffness |h| f''/R, which grows with the pressure.
 """
 from __future__ import annotations
 
@@ -17,7 +24,7 @@ import numpy as np
 from .analysis import Analysis, analyse
 from .mechanics import Moduli, moduli_of, modes
 from .fire import Fire, FireParams
-from .model import Configuration
+from .model import Configuration, contacts
 from .surfaces import Surface
 from .system import System
 
@@ -52,31 +59,50 @@ class PressureParams:
             raise ValueError(f"n_modes must be >= 0 (got {self.n_modes!r})")
 
 
+MODULI = {"B": "bulk", "G_simple": "shear_simple", "G_pure": "shear_pure", "G": "shear"}
+
+
 @dataclass(frozen=True, eq=False)
 class PressureState:
     """One packing at a target pressure: its configuration, analysis, moduli and the
-    eigenvalues of its Hessian without rattlers (``mechanics.modes``, ascending)."""
+    eigenvalues of its Hessian without rattlers (``mechanics.modes``, ascending: all of
+    them up to ``mechanics.DENSE_LIMIT`` coordinates, the lowest ones above).
+
+    A state that is not a converged minimum at the target (``converged`` False) has no
+    moduli (None), no eigenvalues and ``n_zero_modes`` None: they would describe a point
+    that is not a minimum."""
 
     target: float
     config: Configuration
     analysis: Analysis
-    moduli: Moduli
+    moduli: Moduli | None
     eigenvalues: np.ndarray
-    n_zero_modes: int
+    n_zero_modes: int | None
     converged: bool
     n_modes: int = 10
 
     @property
     def lowest_modes(self) -> np.ndarray:
-        """The ``n_modes`` lowest eigenvalues after the zero modes."""
+        """The ``n_modes`` lowest eigenvalues after the zero modes (none if not converged)."""
+        if self.n_zero_modes is None:
+            return self.eigenvalues[:0]
         return self.eigenvalues[self.n_zero_modes:self.n_zero_modes + self.n_modes]
+
+    @property
+    def unstable(self) -> str:
+        """The moduli (record names, space-separated) that are negative: an instability of
+        the packing at fixed box shape (module docstring); empty if none or not converged."""
+        if self.moduli is None:
+            return ""
+        return " ".join(k for k, f in MODULI.items() if getattr(self.moduli, f) < 0)
 
     def record(self) -> dict:
         m, mo = self.analysis.measurements, self.moduli
+        moduli = {k: (None if mo is None else getattr(mo, f)) for k, f in MODULI.items()}
         return dict(target_pressure=self.target, pressure=m.pressure, phi=self.config.phi,
                     z=m.z_J, n_m=m.n_m, n_rattlers=m.n_rattlers, n_contacts=m.n_contacts,
-                    B=mo.bulk, G_simple=mo.shear_simple, G_pure=mo.shear_pure, G=mo.shear,
-                    n_zero_modes=self.n_zero_modes, converged=self.converged,
+                    **moduli, n_zero_modes=self.n_zero_modes, converged=self.converged,
+                    max_residual=m.max_residual, unstable=self.unstable,
                     lowest_modes=[float(w) for w in self.lowest_modes])
 
 
@@ -87,20 +113,41 @@ class Compressor:
     def __init__(self, config: Configuration, surface: Surface, fire: FireParams = FireParams()):
         self.surface = surface
         self.system = System(config, surface, fire.skin)
-        self.fire = Fire(fire)
+        self.params = fire
         self.area = float(np.pi * np.sum(config.radii**2))
 
     def relax_at(self, phi: float) -> tuple[Configuration, bool]:
-        """Box of packing fraction phi, minimised; returns (config, converged)."""
+        """Box of packing fraction phi, minimised; returns (config, converged).
+
+        FIRE's time step is that of ``FireParams.h_ref`` = max(h_ref, largest |h| after the
+        box is shrunk): the stiffness of a contact on a rounded corner, |h| f''/R, at the
+        overlaps of this minimisation (with the fixed h_ref = 4e-5 of the jams, FIRE
+        oscillated on such contacts above p ~ 1e-4 and stopped at its step cap)."""
         self.system.set_box(math.sqrt(self.area / phi))
-        converged = self.fire.minimise(self.system, self.surface).converged
+        fire = self.params
+        if not self.surface.smooth:
+            h = contacts(self.system.config, self.surface).h
+            if len(h):
+                fire = dataclasses.replace(fire, h_ref=max(fire.h_ref, float(-h.min())))
+        converged = Fire(fire).minimise(self.system, self.surface).converged
         return self.system.config, converged
 
 
 def _state(target, config, surface, converged, params, threshold) -> PressureState:
+    """The state's record: moduli and modes only for a converged minimum; above
+    DENSE_LIMIT coordinates the lowest n_modes + 10 modes (more if the zero modes take
+    them)."""
     analysis = analyse(config, surface, threshold)
+    if not converged:
+        return PressureState(target, config, analysis, None, np.zeros(0), None, False,
+                             params.n_modes)
     mo = moduli_of(config, surface, analysis)
-    md = modes(config, surface, analysis)
+    k = params.n_modes + 10
+    while True:
+        md = modes(config, surface, analysis, k)
+        if md.n_zero + params.n_modes <= len(md.eigenvalues) or k >= len(md.coords) - 1:
+            break
+        k = min(2 * k, len(md.coords) - 1)
     return PressureState(target, config, analysis, mo, md.eigenvalues, md.n_zero, converged,
                          params.n_modes)
 

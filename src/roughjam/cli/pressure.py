@@ -1,7 +1,9 @@
 """``roughjam pressure PACKING.h5 --p LO:HI:K -o DIR``: a jammed packing at controlled pressure.
 
 Writes DIR/pressure.json (one record per target: phi, p, z, n_m, B, G, the lowest modes) and
-DIR/p<k>.h5, the packing at each target.  Bad input (a missing or failed packing, a target
+DIR/p<k>.h5, the packing at each target.  A state that is not a converged minimum has no
+moduli and no modes (null in the file; its line says NOT CONVERGED); a converged state with a
+negative modulus is unstable at fixed box shape (its line says UNSTABLE and names them).  Bad input (a missing or failed packing, a target
 not above the packing's own pressure, an existing DIR/pressure.json without --overwrite):
 one line, exit status 2.
 """
@@ -86,8 +88,15 @@ def run(args) -> int:
         records.append(state.record() | {"file": f"p{k}.h5"})
         save_packing(out / f"p{k}.h5", as_packing(packing, state), overwrite=args.overwrite)
         r = records[-1]
-        print(f"p = {r['pressure']:.3e}  phi = {r['phi']:.6f}  z = {r['z']:.4f}  "
-              f"n_m = {r['n_m']:.4f}  B = {r['B']:.4g}  G = {r['G']:.4g}", flush=True)
+        line = (f"p = {r['pressure']:.3e}  phi = {r['phi']:.6f}  z = {r['z']:.4f}  "
+                f"n_m = {r['n_m']:.4f}  ")
+        if not r["converged"]:
+            line += (f"NOT CONVERGED (residual {r['max_residual']:.1e}): no moduli, no modes")
+        else:
+            line += f"B = {r['B']:.4g}  G = {r['G']:.4g}"
+            if r["unstable"]:
+                line += f"  UNSTABLE ({', '.join(r['unstable'].split())} < 0)"
+        print(line, flush=True)
 
     status = 0
     try:
@@ -98,10 +107,16 @@ def run(args) -> int:
     except (StorageError, FileExistsError) as e:
         print(f"roughjam: error: {e}", file=sys.stderr)
         status = 1
+    failed = sum(not r["converged"] for r in records)
+    unstable = sum(bool(r["unstable"]) for r in records)
+    if failed:
+        print(f"roughjam pressure: warning: {failed} of {len(records)} states are not converged "
+              f"minima (no moduli, no modes)", file=sys.stderr)
     try:
         _write_json(summary, dict(packing=str(args.packing), **packing.surface.to_attrs(),
                                   N=packing.config.N, seed=packing.seed,
-                                  phi_J=packing.config.phi, p_J=own, states=records))
+                                  phi_J=packing.config.phi, p_J=own, not_converged=failed,
+                                  unstable=unstable, states=records))
     except StorageError as e:
         print(f"roughjam: error: {e}", file=sys.stderr)
         return 1
