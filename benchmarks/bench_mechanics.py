@@ -1,4 +1,6 @@
-"""Cost of the Hessian against N (linear) and of the moduli of an N = 1024 packing.
+"""Cost of the Hessian against N (linear), of the moduli of an N = 1024 packing, and of what
+``roughjam pressure`` computes per state at N = 4096: the moduli and the lowest 20 modes with
+the zero-mode counting (the rank of the sparse equilibrium matrix, ``mechanics.rank``).
 
 States: random bidisperse disks (the protocol's random start, angles included) relaxed by
 FIRE at phi = 0.86, above jamming, as frictionless disks; the Hessian against N uses these
@@ -13,8 +15,8 @@ import sys
 import numpy as np
 
 import roughjam as rj
-from roughjam.analysis import analyse
-from roughjam.mechanics import hessian, moduli_of, modes
+from roughjam.analysis import analyse, equilibrium_matrix
+from roughjam.mechanics import hessian, moduli_of, modes, rank
 from roughjam.model import Configuration
 from roughjam.protocol import JamParams, random_start
 
@@ -60,6 +62,17 @@ def main(Ns):
         print(f"{name}, N = 1024, p = {a.measurements.pressure:.2e}: moduli {t:.3f} s "
               f"(B = {m.bulk:.4f}, G_simple = {m.shear_simple:.4f}, G_pure = {m.shear_pure:.4f}); "
               f"all modes (dense) {tm:.2f} s")
+    for name, s in SURFACES.items():
+        c = state(4096, s)
+        a = analyse(c, s)
+        A, _ = equilibrium_matrix(c, s, a, sparse=True)
+        tr = best_of(lambda: rank(A), trials=3)
+        tk = best_of(lambda: modes(c, s, a, k=20), trials=3)
+        t = best_of(lambda: moduli_of(c, s, a), trials=3)
+        m = modes(c, s, a, k=20)
+        print(f"{name}, N = 4096: rank of the sparse equilibrium matrix {A.shape} {tr:.3f} s; "
+              f"lowest 20 modes with the counting {tk:.2f} s (zero modes {m.n_zero}, "
+              f"counting {m.counting}, self-stress {m.self_stress}); moduli {t:.2f} s")
 
 
 if __name__ == "__main__":

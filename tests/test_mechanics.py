@@ -205,7 +205,7 @@ def test_sparse_lowest_modes_match_dense(frictionless):
 
 @pytest.mark.parametrize("which", ["frictionless", "rough"])
 def test_sparse_rank_of_the_equilibrium_matrix_equals_the_dense_rank(which, request):
-    """The Gram-matrix rank (used above DENSE_LIMIT) on the jammed packing, and on the
+    """The Gram-matrix rank (used above DENSE_RANK_LIMIT) on the jammed packing, and on the
     same packing with one contact's columns repeated (one more state of self-stress) and
     with the contacts of one particle removed (its coordinates floppy)."""
     import roughjam.mechanics as mech
@@ -217,12 +217,12 @@ def test_sparse_rank_of_the_equilibrium_matrix_equals_the_dense_rank(which, requ
     i0 = int(np.flatnonzero(np.abs(dense).sum(axis=1))[3]) // 3
     cut = np.abs(dense[3 * i0:3 * i0 + 3]).sum(axis=0) == 0
     cases = [A, scipy.sparse.hstack([A, A[:, :2]]), A[:, np.flatnonzero(cut)]]
-    limit = mech.DENSE_LIMIT
-    mech.DENSE_LIMIT = 10
+    limit = mech.DENSE_RANK_LIMIT
+    mech.DENSE_RANK_LIMIT = 10
     try:
         sparse = [mech.rank(M) for M in cases]
     finally:
-        mech.DENSE_LIMIT = limit
+        mech.DENSE_RANK_LIMIT = limit
     assert sparse == [np.linalg.matrix_rank(M.toarray()) for M in cases]
     assert sparse[1] == sparse[0] and sparse[2] < sparse[0]
 
@@ -385,3 +385,13 @@ def test_a_negative_modulus_of_a_converged_state_is_flagged(packing_files, tmp_p
     (state,) = data["states"]
     assert state["converged"] and state["unstable"] == "G_simple" and data["unstable"] == 1
     assert "UNSTABLE (G_simple < 0)" in printed.out
+
+
+def test_rough_compression_converges_where_contacts_on_corners_are_stiff():
+    """n = 10^4, mu = 1, eps = 0.01, N = 128: at p = 1e-4 the overlaps exceed FIRE's h_ref
+    of the jams, and a time step set for h_ref oscillated on contacts on rounded corners
+    (stiffness |h| f''/R) up to the step cap; set for the state's overlaps it converges."""
+    s = TriangleSurface(n=10000, mu=1.0, eps=0.01)
+    for st in compress(jam(s, JamParams(N=128), seed=0), [1e-4]):
+        assert st.converged and st.analysis.measurements.max_residual < 1e-25
+        assert st.moduli is not None

@@ -56,7 +56,8 @@ from .model import Configuration, check_box
 from .neighbours import PairList
 from .surfaces import Surface, n_coordinates
 
-DENSE_LIMIT = 4000          # dense eigensolver (and dense rank) up to this many coordinates
+DENSE_LIMIT = 4000          # dense eigensolver up to this many coordinates
+DENSE_RANK_LIMIT = 1000     # dense rank while the equilibrium matrix's shorter side is this short
 ZERO_MODE_TOL = 1e-9        # |lambda| below this times lambda_max counts as a zero mode
 RANK_TOL = 1e-12            # eigenvalues of A A^T below this times its norm count as zero (sparse)
 STRAINS = {"dilation": np.eye(2), "simple": np.array([[0.0, 1.0], [0.0, 0.0]]),
@@ -331,7 +332,7 @@ def _spectrum(H: scipy.sparse.csr_matrix, k: int | None):
 
 def rank(A: scipy.sparse.spmatrix) -> int:
     """Rank of the sparse matrix A (m x n): dense ``numpy.linalg.matrix_rank`` while
-    min(m, n) <= DENSE_LIMIT, otherwise from the Gram matrix of the shorter side,
+    min(m, n) <= DENSE_RANK_LIMIT, otherwise from the Gram matrix of the shorter side,
 
         rank A = m' - z,   z = dim null(M),   M = A A^T (m' = m <= n) or A^T A (m' = n < m),
 
@@ -344,7 +345,7 @@ def rank(A: scipy.sparse.spmatrix) -> int:
     A.eliminate_zeros()
     A = scipy.sparse.csc_matrix(A[np.diff(A.indptr) > 0])
     A = A[:, np.diff(A.indptr) > 0]
-    if min(A.shape) <= DENSE_LIMIT:
+    if min(A.shape) <= DENSE_RANK_LIMIT:
         return int(np.linalg.matrix_rank(A.toarray()))
     M = (A @ A.T if A.shape[0] <= A.shape[1] else A.T @ A).tocsc()
     n = M.shape[0]
