@@ -10,7 +10,9 @@ pressures from 1e-6 to 1e-2 (``roughjam.pressure.compress``), writing one JSON f
 seed with every record and the full Hessian spectrum (rattlers excluded).  ``plot`` draws
 docs/figures/mechanics_scaling.png (medians over seeds: near a rearrangement the non-affine
 term makes a packing's G large and negative, which dominates a mean) and mechanics_dos.png, and
-prints the exponents fitted to the medians.
+prints the exponents fitted to the medians.  States that are not converged minima
+(``converged`` false: no moduli, no modes) are left out of the medians and the density of
+states, and counted in the printed line.
 """
 from __future__ import annotations
 
@@ -74,12 +76,15 @@ def exponent(p, y, lo=0.0):
 
 def median_error(y):
     """Standard error of the median over seeds (axis 0), 0.93 IQR / sqrt(n) (normal data)."""
-    q1, q3 = np.percentile(y, [25, 75], axis=0)
-    return 0.93 * (q3 - q1) / np.sqrt(len(y))
+    q1, q3 = np.nanpercentile(y, [25, 75], axis=0)
+    return 0.93 * (q3 - q1) / np.sqrt(np.sum(np.isfinite(y), axis=0))
 
 
 def table(runs, key):
-    return np.array([[s[key] for s in r["states"]] for r in runs])
+    """(seeds, pressures) of ``key``; NaN where the state is not a converged minimum
+    (the pressure itself is kept, as the abscissa)."""
+    return np.array([[s[key] if s["converged"] or key == "pressure" else np.nan
+                      for s in r["states"]] for r in runs], dtype=float)
 
 
 def plot(folders, figures: Path):
@@ -94,16 +99,18 @@ def plot(folders, figures: Path):
         B, G = table(rs, "B"), table(rs, "G")
         lab = f"{LABELS[name]}, N = {N} ({len(rs)} seeds)"
         for ax, y in zip(axes, (dz, B, G)):
-            ax.errorbar(p, np.median(y, axis=0), yerr=median_error(y), marker="o", ms=4,
+            ax.errorbar(p, np.nanmedian(y, axis=0), yerr=median_error(y), marker="o", ms=4,
                         capsize=2, label=lab)
-        Gm, dzm = np.median(G, axis=0), np.median(dz, axis=0)
+        Gm, dzm = np.nanmedian(G, axis=0), np.nanmedian(dz, axis=0)
+        Bm = np.nanmedian(B, axis=0)
         print(f"{name}, N = {N}: {len(rs)} seeds; d log G / d log p = {exponent(p, Gm):.3f} "
               f"(p = 1e-6..1e-2), {exponent(p, Gm, 0.99e-4):.3f} (p = 1e-4..1e-2); "
               f"d log dz / d log p = {exponent(p, dzm, 0.99e-5):.3f} (p = 1e-5..1e-2); "
-              f"G/B = {Gm[0] / np.median(B[:, 0]):.4f} at p = 1e-6, "
-              f"{Gm[-1] / np.median(B[:, -1]):.4f} at p = 1e-2; B = {np.median(B[:, 0]):.3f} "
-              f".. {np.median(B[:, -1]):.3f}; negative G in {np.mean(G < 0):.2f} of the states "
-              f"({np.mean(G[:, :3] < 0):.2f} at p <= 1e-5)")
+              f"G/B = {Gm[0] / Bm[0]:.4f} at p = 1e-6, "
+              f"{Gm[-1] / Bm[-1]:.4f} at p = 1e-2; B = {Bm[0]:.3f} "
+              f".. {Bm[-1]:.3f}; negative G in {np.mean(G[np.isfinite(G)] < 0):.2f} of the "
+              f"converged states ({np.mean(G[:, :3][np.isfinite(G[:, :3])] < 0):.2f} at "
+              f"p <= 1e-5); {int(np.sum(~np.isfinite(G)))} of {G.size} states not converged")
     pp = np.geomspace(1e-6, 1e-2)
     axes[0].plot(pp, 3 * pp**0.5, "k--", lw=1, label=r"$\propto p^{1/2}$")
     axes[2].plot(pp, 0.7 * pp**0.5, "k--", lw=1, label=r"$\propto p^{1/2}$")
@@ -130,7 +137,8 @@ def dos(runs, figures: Path, plt):
     for ax, ((name, N), rs) in zip(axes[0], runs.items()):
         for k in (0, 4, 8):
             w = np.concatenate([np.sqrt(np.asarray(r["states"][k]["eigenvalues"])
-                                        [r["states"][k]["n_zero_modes"]:].clip(0)) for r in rs])
+                                        [r["states"][k]["n_zero_modes"]:].clip(0))
+                                for r in rs if r["states"][k]["converged"]])
             hist, edges = np.histogram(w, bins=bins)
             ax.plot(np.sqrt(edges[1:] * edges[:-1]), hist / (len(w) * np.diff(edges)),
                     drawstyle="steps-mid", label=f"p = {PRESSURES[k]:.0e}")

@@ -12,11 +12,15 @@ import pandas as pd
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Per point and target pressure: seeds, medians of p, G, B, z, and the share of G < 0."""
+    """Per point and target pressure: seeds, medians of p, G, B, z, and the share of G < 0,
+    over the converged states (``unconverged`` counts the others, which have no moduli)."""
     keys = [k for k in ("profile", "n", "mu", "eps", "N") if k in table]
     states = table.dropna(subset=["target_pressure"])
-    g = states.groupby(keys + ["target_pressure"])
-    return pd.DataFrame({"seeds": g.G.size(), "p": g.pressure.median(), "G": g.G.median(),
+    ok = states.converged.astype(str).str.lower() == "true"
+    left = (~ok).groupby([states[k] for k in keys + ["target_pressure"]]).sum()
+    g = states[ok].groupby(keys + ["target_pressure"])
+    return pd.DataFrame({"seeds": g.G.size(), "unconverged": left, "p": g.pressure.median(),
+                         "G": g.G.median(),
                          "B": g.B.median(), "z": g.z.median(),
                          "G<0": g.G.apply(lambda x: float((x < 0).mean()))})
 
