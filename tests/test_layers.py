@@ -70,3 +70,22 @@ def test_only_the_surface_modules_name_the_surface_parameters(path):
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Attribute) and node.attr in SURFACE_PARAMETERS:
             raise AssertionError(f"{path.name}:{node.lineno} reads .{node.attr}")
+
+
+MODEL_NAMES = {"triangle", "sine", "coulomb", "rough"}
+
+
+@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name != "surfaces"
+                                  and p.name not in ("models.py", "coulomb.py")], ids=name)
+def test_only_the_registry_and_the_models_name_a_model(path):
+    """Outside models.py and the models' own modules, code reaches a model through the
+    registry and its declarations: no model's name as a string, no probing with hasattr
+    or getattr of a model (the legend's word "rough" for the surfaces' curves aside)."""
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Constant) and node.value in MODEL_NAMES:
+            assert (path.name, node.value) == ("plots.py", "rough"), \
+                f"{path.name}:{node.lineno} names the model {node.value!r}"
+        if isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("hasattr", "getattr"):
+            probed = ast.unparse(node.args[0])
+            assert not any(w in probed for w in ("surface", "model")), \
+                f"{path.name}:{node.lineno} probes {ast.unparse(node)}"

@@ -11,6 +11,8 @@ from roughjam.coulomb import CoulombModel
 from roughjam.export import write_gsd, write_xyz
 from roughjam.storage import load_packing, save_packing
 
+from helpers import random_configuration
+
 EVERY = [rj.TriangleSurface(n=10, mu=1.0, eps=0.1), rj.SineSurface(n=10, mu=0.5),
          CoulombModel(mu=0.5)]
 
@@ -84,3 +86,22 @@ def test_pressure_of_a_coulomb_packing_is_one_line(coulomb_file, tmp_path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "coulomb model does not support pressure" in err
     assert not (tmp_path / "p").exists()
+
+
+def test_mechanics_of_a_coulomb_packing_is_one_line(coulomb_file):
+    from roughjam.mechanics import hessian, moduli
+
+    p, _ = coulomb_file
+    for call in (lambda: hessian(p.config, p.surface), lambda: moduli(p)):
+        with pytest.raises(models.ModelError, match="coulomb model does not support mechanics"):
+            call()
+
+
+def test_the_hessian_of_coincident_centres_names_them():
+    from roughjam.mechanics import hessian
+
+    c = rj.minimise(random_configuration(N=16, phi=0.5), rj.smooth_disks())[1]
+    pos = np.array(c.positions)
+    pos[3] = pos[7]
+    with pytest.raises(ValueError, match="3 and 7"):
+        hessian(rj.Configuration(pos, c.angles, c.radii, c.box_length), rj.smooth_disks())

@@ -226,10 +226,14 @@ def write_xyz(packing: Packing, path: str | os.PathLike) -> Path:
 
 
 def export(packing: Packing, path: str | os.PathLike) -> Path:
-    """Write ``packing`` in the format of the extension of ``path`` (.gsd or .xyz)."""
+    """Write ``packing`` in the format of the extension of ``path`` (.gsd or .xyz); a
+    model without the capability "export" is refused (``models.ModelError``)."""
+    from .models import require
+
     fmt = Path(path).suffix[1:].lower()
     if fmt not in FORMATS:
         raise ValueError(f"output extension must be .gsd or .xyz (got {Path(path).name!r})")
+    require(packing.surface, "export")
     return (write_gsd if fmt == "gsd" else write_xyz)(packing, path)
 
 

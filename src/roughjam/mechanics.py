@@ -52,7 +52,8 @@ import scipy.sparse.linalg
 
 from . import kernels
 from .analysis import analyse, equilibrium_matrix
-from .model import Configuration, check_box
+from .model import Configuration, check_box, coincident, coincident_error
+from .models import require
 from .neighbours import PairList
 from .surfaces import Surface, n_coordinates
 
@@ -234,7 +235,13 @@ def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, network, E, 
 
 
 def _pairs(config: Configuration, surface: Surface):
-    """(wrapped positions, pair array, count): every pair that can touch (cell lists)."""
+    """(wrapped positions, pair array, count): every pair that can touch (cell lists).
+
+    Refuses a model without mechanics (``models.require``: ModelError) and two particles
+    at the same centre, whose pair has no direction (ValueError naming them)."""
+    require(surface, "mechanics")
+    if coincident(config.positions, config.box_length):
+        raise coincident_error(config.positions, config.box_length)
     reach = check_box(config, surface)
     pos = np.array(config.positions)
     plist = PairList(config.N, reach, skin=0.0, angles=False)

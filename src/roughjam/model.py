@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from numbers import Real
+from typing import ClassVar
 
 import numpy as np
 
@@ -88,8 +89,12 @@ class Contacts:
     f_n = -h > 0 and f_t = h (R_i + R_j) f'(omega) / r are the components of the
     force on j along the unit vector from i to j and its left normal;
     ``mobilised`` marks the fully mobilised contacts (``Surface.mobilised``: for the
-    triangle profile omega on a linear piece, |f'| = mu > 0).
+    triangle profile omega on a linear piece, |f'| = mu > 0).  Every model's contacts
+    hold i, j, f_n, f_t and mobilised, and name in ``FIELDS`` the arrays they hold (the
+    datasets of a packing file's /contacts).
     """
+
+    FIELDS: ClassVar[tuple] = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
     i: np.ndarray
     j: np.ndarray

@@ -217,9 +217,7 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     if params.minimiser not in allowed:
         checks.fail("minimiser", f"{' or '.join(map(repr, allowed))} for this model",
                     params.minimiser)
-    check_size = getattr(surface, "check_size", None)      # a model's stability limits
-    if check_size is not None:
-        check_size(params.radius_small)
+    surface.check_size(params.radius_small)             # the model's own stability limits
     rad = params.radii()
     L = math.sqrt(math.pi * float(np.sum(rad**2)) / params.phi_start)
     reach = 2.0 * (2.0 * params.radius_large * (1.0 + surface.max_f)

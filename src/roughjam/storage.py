@@ -40,7 +40,6 @@ from .lbfgs import LbfgsParams
 from .model import Configuration
 from .protocol import JamParams, Packing, analyse_packing
 
-CONTACT_FIELDS = ("i", "j", "h", "omega", "f_n", "f_t", "mobilised")
 
 
 class PackingFileError(ValueError):
@@ -124,7 +123,7 @@ def _write(f: h5py.File, p: Packing) -> None:
         return
     _dataset(f, "rattler", p.analysis.rattler)
     g = f.create_group("contacts")
-    for name in getattr(p.analysis.contacts, "FIELDS", CONTACT_FIELDS):
+    for name in type(p.analysis.contacts).FIELDS:
         _dataset(g, name, getattr(p.analysis.contacts, name))
     a.update(p.analysis.measurements.to_dict())
 

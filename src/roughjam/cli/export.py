@@ -53,6 +53,16 @@ def needs(fmt: str) -> None:
                          "(pip install 'roughjam[export]')")
 
 
+def exportable(packing, path) -> None:
+    """Refuse, in one line, a packing whose model has no export."""
+    from ..models import ModelError, require
+
+    try:
+        require(packing.surface, "export")
+    except ModelError as e:
+        raise UsageError(f"{path}: {e}") from None
+
+
 def run(args) -> int:
     from ..export import export
     from ..files import StorageError
@@ -62,11 +72,12 @@ def run(args) -> int:
         pairs = sweep_targets(source, out, args.format, args.overwrite)
         needs(args.format)
         for f, _ in pairs:              # every file readable before any is written
-            read_packing(f)
+            exportable(read_packing(f), f)
     else:
         if not source.exists():
             raise UsageError(f"packing file {source} does not exist")
         needs(check_target(out, FORMATS, args.overwrite))
+        exportable(read_packing(source), source)
         pairs = [(source, out)]
     try:
         if source.is_dir():
@@ -99,7 +110,12 @@ def trajectory_observer(args, surface):
             raise UsageError("--every needs --trajectory FILE.gsd")
         return None
     from ..export import GsdTrajectory
+    from ..models import ModelError, require
 
+    try:
+        require(surface, "trajectory")
+    except ModelError as e:
+        raise UsageError(f"--trajectory: {e}") from None
     needs(check_target(args.trajectory, ("gsd",), None, "--trajectory"))
     try:
         return GsdTrajectory(args.trajectory, 100 if args.every is None else args.every, surface)

@@ -37,6 +37,10 @@ class RoughModel:
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
                                                    "pressure"})
 
+    def check_size(self, radius_small: float) -> None:
+        """A rough surface has no limit tied to the particles' size (FIRE's time step
+        follows the stiffness, ``stiffness``)."""
+
     @classmethod
     def from_attrs(cls, attrs):
         """The surface of file attributes (a mapping with at least its ``FIELDS``)."""
