@@ -24,7 +24,8 @@ nav:
   - Mechanics: mechanics.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
-  - Adding a surface: adding-a-surface.md
+  - Architecture: architecture.md
+  - Adding a model: adding-a-model.md
   - API reference: api.md
 
 markdown_extensions:

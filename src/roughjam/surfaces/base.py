@@ -4,7 +4,7 @@ A surface is a frozen dataclass of its parameters.  The pair kernels see it only
 through ``params``, a namedtuple of float64 whose *type* selects the compiled
 profile (``kernels.profile``, the one dispatch); everything else in the package
 (the minimisers, analysis, storage, sweeps, the command line, plots) uses only the
-members below.  ``docs/adding-a-surface.md`` says how to add one.
+members below.  ``docs/adding-a-model.md`` says how to add one.
 """
 from __future__ import annotations
 
