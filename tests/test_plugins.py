@@ -1,20 +1,21 @@
-"""A model is a plug-in: a throwaway model and a throwaway surface, defined here and added
-with ``models.register`` (what the one registry line does in the source), run through the
-protocol, packing files, sweeps and the command line with no other change
-(``docs/adding-a-model.md``)."""
-import math
-from collections import namedtuple
+"""A model is a plug-in: a throwaway model (here) and a throwaway surface with its own
+compiled profile (``plugin_surface.py``), added with ``models.register`` (what the one
+registry line does in the source), run through the protocol, packing files, sweeps and the
+command line with no other change (``docs/adding-a-model.md``)."""
+import os
+import subprocess
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import ClassVar
 
-import numba as nb
 import numpy as np
 import pytest
 
 import roughjam as rj
 from roughjam import checks, models
 from roughjam.fire import Fire, FireParams
-from roughjam.surfaces import PROFILES, RoughModel
+from roughjam.surfaces import PROFILES
 from roughjam.system import System
 
 from helpers import run_cli
@@ -82,81 +83,11 @@ TAGGED = models.Plug(
     analyse=_as_disks, write_state=models.ROUGH.write_state, read_state=models.ROUGH.read_state)
 
 
-SquareParams = namedtuple("SquareParams", "n mu_over_n mu mu_n")
-
-
-@nb.njit(inline="always")
-def square_kernel(omega, params):
-    """f = (mu / 2n) cos^2(n omega), f' = -mu cos sin, f'' = -mu n (cos^2 - sin^2)."""
-    c, s = math.cos(params[0] * omega), math.sin(params[0] * omega)
-    return 0.5 * params[1] * c * c, -params[2] * c * s, -params[3] * (c * c - s * s)
-
-
-@dataclass(frozen=True)
-class Squared(RoughModel):
-    """f = (mu / 2n) cos^2(n theta): slope at most mu / 2."""
-
-    n: int = 10
-    mu: float = 1.0
-
-    key: ClassVar[str] = "squared"
-    TITLE: ClassVar[str] = "squared"
-    PARAMS: ClassVar = SquareParams
-    KERNEL: ClassVar = square_kernel
-    FIELDS: ClassVar[dict] = {"n": int, "mu": float}
-    REQUIRED: ClassVar[tuple] = ("n", "mu")
-    HELP: ClassVar[dict] = {}
-    CHECKS: ClassVar[dict] = {"n": checks.integer(lo=2, hi=2**53, even=True),
-                              "mu": checks.number(lo=0.0)}
-
-    def __post_init__(self):
-        checks.validate(self)
-
-    @property
-    def params(self):
-        return SquareParams(float(self.n), self.mu / self.n, self.mu, self.mu * self.n)
-
-    @property
-    def max_f(self):
-        return 0.5 * self.mu / self.n
-
-    @property
-    def max_slope(self):
-        return 0.5 * self.mu
-
-    @property
-    def smooth(self):
-        return self.mu == 0.0
-
-    @property
-    def label(self):
-        return f"squared n = {self.n}"
-
-    @property
-    def name(self):
-        return f"sq_n{self.n}_mu{checks.token(self.mu)}"
-
-    def f(self, theta):
-        theta = np.asarray(theta, float)
-        c, s = np.cos(self.n * theta), np.sin(self.n * theta)
-        return 0.5 * self.mu / self.n * c * c, -self.mu * c * s, -self.mu * self.n * (c * c - s * s)
-
-    def mobilised(self, fp):
-        return np.zeros(np.shape(fp), bool)
-
-    def stiffness(self, h_ref, r_min):
-        return 1.0 + self.mu**2 + h_ref * self.mu * self.n / r_min
-
-    def to_attrs(self):
-        return dict(model=self.key, n=self.n, mu=self.mu)
-
-
 @pytest.fixture
 def registered():
-    """The two models in the registry for one test (and out of it afterwards)."""
+    """The throwaway model in the registry for one test (and out of it afterwards)."""
     saved = (dict(models.PLUGS), dict(models.MODELS), dict(PROFILES))
     models.register(Tagged, TAGGED)
-    models.register(Squared)
     yield
     for table, old in zip((models.PLUGS, models.MODELS, PROFILES), saved):
         table.clear()
@@ -185,36 +116,35 @@ def test_a_registered_model_is_on_the_command_line(registered, tmp_path):
     assert r.returncode == 2 and "tagged model does not support trajectory" in r.stderr
 
 
-def test_a_registered_model_and_surface_sweep_into_their_own_columns(registered, tmp_path):
-    from roughjam.sweep import collect, load_sweep
+def test_a_registered_model_sweeps_into_its_own_columns(registered, tmp_path):
+    from roughjam.sweep import collect, load_sweep, run_one
 
     f = tmp_path / "s.toml"
     f.write_text(f'output = "{tmp_path / "out"}"\nsamples = 2\n'
                  '[[grid]]\nmodel = "tagged"\ntag = [1, 2]\nN = 16\n'
-                 '[[grid]]\nmodel = "squared"\nn = 10\nmu = 0.5\nN = 16\n')
+                 '[[grid]]\nmodel = "sine"\nn = 10\nmu = 0.5\nN = 16\n')
     sweep = load_sweep(f)
-    from roughjam.sweep import run_one
     for p, s in sweep.pending():
         run_one(p, s, sweep.path(p, s), sweep.params(p))
     table = collect(sweep)
-    assert list(table.columns[:4]) == ["model", "tag", "n", "mu"] and "eps" not in table
+    assert list(table.columns[:4]) == ["model", "n", "mu", "tag"] and "eps" not in table
     assert table["tag"].dtype.name == "Int64"
-    assert sorted(table.model) == ["squared", "squared", "tagged", "tagged", "tagged", "tagged"]
-    squared = table[table.model == "squared"]
-    assert squared.tag.isna().all() and (squared.status == "jammed").all()
+    assert sorted(table.model) == ["sine", "sine", "tagged", "tagged", "tagged", "tagged"]
+    sine = table[table.model == "sine"]
+    assert sine.tag.isna().all() and (table.status == "jammed").all()
 
 
-def test_a_registered_surface_runs_its_own_compiled_profile(registered):
-    s = Squared(n=10, mu=0.5)
-    p = rj.jam(s, rj.JamParams(N=16), seed=1, observer=lambda *a: None)
-    assert p.jammed
-    e = rj.evaluate(p.config, s)
-    residual = np.sum(e.forces**2, axis=1) + (e.torques / p.config.radii) ** 2
-    assert residual.max() < FireParams().tol
-    ct = rj.contacts(p.config, s)
-    omega = ((p.config.radii[ct.i] * p.config.angles[ct.i] + p.config.radii[ct.j] *
-              p.config.angles[ct.j]) / (p.config.radii[ct.i] + p.config.radii[ct.j]))
-    assert len(ct) and np.all(np.isfinite(omega))
+@pytest.mark.slow
+def test_a_registered_surface_runs_its_own_compiled_profile(tmp_path):
+    """In a process of its own with a cache of its own: numba's cache index of a loop
+    lists every type it was compiled for, and a type defined in a test module would make
+    that index unreadable to every other process."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parent),
+                                           os.environ.get("PYTHONPATH", "")]))
+    r = subprocess.run([sys.executable, str(Path(__file__).parent / "plugin_surface.py"),
+                        str(tmp_path)], env=env, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stdout + r.stderr
 
 
 def test_a_model_that_is_not_registered_is_one_line():

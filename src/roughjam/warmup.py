@@ -104,6 +104,8 @@ def warm_up(jobs: int | None = None, force: bool = False) -> float | None:
                 raise RuntimeError(f"compiling the {group} variants failed:\n{r.stderr}")
     try:
         done.parent.mkdir(exist_ok=True)
+        for old in done.parent.glob("warmup-*.stamp"):
+            old.unlink()
         done.touch()
     except OSError:                 # a read-only installation: numba caches elsewhere
         pass
