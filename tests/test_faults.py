@@ -465,6 +465,38 @@ def test_a_tls_scheduler_without_certificates_is_one_line(tmp_path):
     assert r.returncode == 1 and "tls://127.0.0.1" in one_line(r.stderr)
 
 
+def no_cluster(*_):
+    raise AssertionError("a cluster was started")
+
+
+@pytest.mark.parametrize("workers", ["100000", "0"])
+def test_absurd_workers_are_one_line_naming_the_bound_before_any_cluster(tmp_path, monkeypatch,
+                                                                         workers):
+    import roughjam.sweep
+
+    monkeypatch.setattr(roughjam.sweep, "_connect", no_cluster)
+    f = sweep_file(tmp_path, tmp_path / "out", samples=1)
+    r = run_cli("sweep", f, "--workers", workers)
+    bound = 4 * os.cpu_count()
+    assert r.returncode == 2 and r.stdout == ""
+    assert f"--workers must be an integer in [1, {bound}]" in one_line(r.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_are_bounded_by_the_memory_too(tmp_path, monkeypatch):
+    import roughjam.sweep
+
+    monkeypatch.setattr(roughjam.sweep, "_connect", no_cluster)
+    monkeypatch.setattr(roughjam.sweep, "physical_memory", lambda: 2**30)    # 1 GiB: 3 workers
+    monkeypatch.setattr(os, "cpu_count", lambda: 64)
+    r = run_cli("sweep", sweep_file(tmp_path, tmp_path / "out", samples=1), "--workers", "4")
+    assert r.returncode == 2 and "in [1, 3] (1.0 GiB of memory" in one_line(r.stderr)
+    sweep = load_sweep(sweep_file(tmp_path, tmp_path / "out", samples=1))
+    with pytest.raises(roughjam.sweep.SweepError, match=r"workers must be an integer in \[1, 3\]"):
+        roughjam.sweep.execute(sweep, workers=4)
+    assert not (tmp_path / "out" / ".lock").exists()
+
+
 def test_draw_refuses_an_absurd_resolution(results, tmp_path):
     packing = sorted((results / "packings").glob("*.h5"))[0]
     r = run_cli("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)

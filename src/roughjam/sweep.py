@@ -44,6 +44,7 @@ import threading
 import tomllib
 from collections import namedtuple
 from dataclasses import dataclass, fields
+from numbers import Integral
 from pathlib import Path
 from typing import Iterator, Protocol
 
@@ -60,6 +61,8 @@ from .surfaces import PROFILES, Surface
 
 MAX_JOBS = 1_000_000            # jams in one sweep (points x samples)
 IN_FLIGHT_PER_WORKER = 4        # jams submitted ahead of the results, per worker thread
+WORKERS_PER_CORE = 4            # local worker processes per core, at most
+WORKER_MEMORY = 300 * 2**20     # bytes a local worker process holds (Python, numba, Dask)
 
 SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
@@ -791,6 +794,39 @@ def store_lock(output: Path):
         os.close(fd)
 
 
+def physical_memory() -> int | None:
+    """Bytes of physical memory of this machine, or None where the system does not say."""
+    try:
+        pages, size = os.sysconf("SC_PHYS_PAGES"), os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+    return pages * size if pages > 0 and size > 0 else None
+
+
+def max_workers() -> tuple[int, str]:
+    """(most local worker processes, why): WORKERS_PER_CORE per core and as many as the
+    physical memory holds at WORKER_MEMORY each."""
+    cores = os.cpu_count() or 1
+    bound, why = WORKERS_PER_CORE * cores, f"{WORKERS_PER_CORE} per core on {cores} cores"
+    memory = physical_memory()
+    if memory is not None and memory // WORKER_MEMORY < bound:
+        bound = max(1, memory // WORKER_MEMORY)
+        why = (f"{memory / 2**30:.1f} GiB of memory at about {WORKER_MEMORY / 2**20:.0f} MiB "
+               "per worker process")
+    return bound, why
+
+
+def check_workers(workers: int | None) -> int | None:
+    """``workers`` for a local cluster, or SweepError (one line naming the bound) for a
+    count below 1 or beyond what the machine holds (``max_workers``)."""
+    if workers is None:
+        return None
+    bound, why = max_workers()
+    if isinstance(workers, bool) or not isinstance(workers, Integral) or not 1 <= workers <= bound:
+        raise SweepError(f"workers must be an integer in [1, {bound}] ({why}; got {workers!r})")
+    return int(workers)
+
+
 def _connect(scheduler: str | None, workers: int | None, timeout: float):
     """(client, cluster or None): a local cluster, or the scheduler at ``scheduler``."""
     from dask.distributed import Client, LocalCluster
@@ -811,7 +847,8 @@ def _connect(scheduler: str | None, workers: int | None, timeout: float):
     try:
         # ":0": the scheduler's HTTP server takes a free port, so a second cluster on the
         # machine (8787 taken) prints no warning on stderr
-        cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1,
+        cluster = LocalCluster(n_workers=workers or min(os.cpu_count() or 1, max_workers()[0]),
+                               threads_per_worker=1,
                                processes=True, dashboard_address=":0")
     finally:
         signal.signal(signal.SIGINT, handler)
@@ -901,7 +938,9 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
 
     Raises:
         SweepError: before any jam, if another sweep holds the store or the store holds
-            jams made with other protocol parameters (``Sweep.check_store``).
+            jams made with other protocol parameters (``Sweep.check_store``), or if a
+            local cluster is asked for more workers than the machine holds
+            (``check_workers``).
         SweepStopped: at the first storage fault of a jam (every finished jam is kept),
             or if the scheduler cannot be reached within ``connect_timeout`` seconds.
 
@@ -910,6 +949,8 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
     """
     from dask.distributed import as_completed
 
+    if scheduler is None:
+        workers = check_workers(workers)        # before the store is locked or a cluster starts
     with store_lock(sweep.output), quiet_after_interrupt():
         sweep.check_tables()
         damaged = sweep.check_store()

@@ -13,7 +13,9 @@ def add_parser(sub):
     p.add_argument("file", type=Path, help="sweep file (TOML)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
                                        "cluster with one worker process per core)")
-    p.add_argument("--workers", type=int, help="worker processes of the local cluster")
+    p.add_argument("--workers", type=int, help="worker processes of the local cluster (at most "
+                                               "4 per core, and what the memory holds at "
+                                               "about 300 MiB each)")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to wait for --scheduler (default 10)")
     return p
@@ -21,10 +23,13 @@ def add_parser(sub):
 
 def run(args) -> int:
     from ..files import StorageError
-    from ..sweep import SweepError, SweepStopped, execute, load_sweep
+    from ..sweep import SweepError, SweepStopped, check_workers, execute, load_sweep
 
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be an integer >= 1 (got {args.workers})")
+    if args.scheduler is None:
+        try:                            # before the sweep file is read or a cluster starts
+            check_workers(args.workers)
+        except SweepError as e:
+            raise UsageError(f"--{e}") from None
     if not 0 < args.connect_timeout <= 3600:
         raise UsageError(f"--connect-timeout must be in (0, 3600] seconds (got {args.connect_timeout})")
     try:
