@@ -497,6 +497,28 @@ def test_workers_are_bounded_by_the_memory_too(tmp_path, monkeypatch):
     assert not (tmp_path / "out" / ".lock").exists()
 
 
+@pytest.mark.parametrize("trajectory", ["same.gsd", "sub/../same.gsd", "link.gsd", "hard.gsd"])
+def test_jam_output_and_trajectory_naming_one_file_are_refused_before_the_jam(
+        tmp_path, monkeypatch, trajectory):
+    import roughjam.protocol
+
+    def no_jam(*_, **__):
+        raise AssertionError("the jam ran")
+
+    monkeypatch.setattr(roughjam.protocol, "jam", no_jam)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "link.gsd").symlink_to(tmp_path / "same.gsd")      # dangling until written
+    if trajectory == "hard.gsd":
+        (tmp_path / "same.gsd").write_bytes(b"an older packing")
+        os.link(tmp_path / "same.gsd", tmp_path / "hard.gsd")
+    before = sorted(tmp_path.rglob("*"))
+    r = run_cli("jam", "--N", "16", "-o", "same.gsd", "--overwrite", "--trajectory", trajectory)
+    assert r.returncode == 2 and r.stdout == ""
+    assert "are the same file" in one_line(r.stderr)
+    assert sorted(tmp_path.rglob("*")) == before
+
+
 def test_draw_refuses_an_absurd_resolution(results, tmp_path):
     packing = sorted((results / "packings").glob("*.h5"))[0]
     r = run_cli("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)

@@ -10,7 +10,7 @@ from ..models import DEFAULT, LEGACY, MODELS
 from ..surfaces import PROFILES
 from .usage import UsageError, emit
 from .export import add_trajectory_arguments, trajectory_observer
-from .paths import check_output
+from .paths import check_distinct, check_output
 from .progress import JamProgress
 
 def model_fields() -> dict:
@@ -122,6 +122,7 @@ def run(args) -> int:
     from ..storage import save_packing
 
     check_output(args.output)
+    check_distinct(output=args.output, trajectory=args.trajectory)
     if args.output is not None and args.output.exists() and not args.overwrite:
         raise UsageError(f"--output {args.output} exists; pass --overwrite to replace it")
     try:
