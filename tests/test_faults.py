@@ -525,6 +525,42 @@ def test_draw_refuses_an_absurd_resolution(results, tmp_path):
     assert r.returncode == 2 and "--dpi must be" in one_line(r.stderr)
 
 
+SURFACE, PARAMS = rj.TriangleSurface(10000, 0.5, 0.1), rj.JamParams(N=16)
+
+
+@pytest.mark.parametrize("call, word", [
+    (lambda v: rj.jam(v, PARAMS), "surface must be a model of roughjam.models (triangle, sine"),
+    (lambda v: rj.jam(SURFACE, v), "params must be a JamParams"),
+    (lambda v: rj.jam(SURFACE, PARAMS, v), "seed must be an integer"),
+    (lambda v: rj.jam(SURFACE, PARAMS, 0, v), "fire must be a FireParams"),
+    (lambda v: rj.jam(SURFACE, PARAMS, 0, lbfgs=v), "lbfgs must be an LbfgsParams"),
+    (lambda v: rj.protocol.check_jam(v, PARAMS, 0), "surface must be a model"),
+    (lambda v: rj.protocol.check_jam(SURFACE, v, 0), "params must be a JamParams"),
+    (lambda v: rj.minimise(v, SURFACE), "config must be a Configuration"),
+    (lambda v: rj.minimise(rj.Configuration(np.zeros((2, 2)) + [[0, 0], [1, 1]], np.zeros(2),
+                                            np.full(2, 0.5), 10.0), v),
+     "surface must be a rough surface"),
+    (lambda v: rj.save_packing("never-written.h5", v), "packing must be a Packing")])
+@pytest.mark.parametrize("value", ["triangle", None, {"N": 16}])
+def test_arguments_of_the_wrong_kind_are_one_line_type_errors_naming_them(call, word, value,
+                                                                         tmp_path, monkeypatch):
+    import roughjam.protocol  # noqa: F401  (rj.protocol)
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(TypeError) as e:
+        call(value)
+    assert word in str(e.value) and "\n" not in str(e.value)
+    assert type(value).__name__ in str(e.value)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("path", [None, 3.0, {"file": "p.h5"}])
+def test_save_packing_to_something_that_is_no_path_is_a_type_error(path):
+    with pytest.raises(TypeError, match=r"^path must be a file path \(str or os.PathLike\) "
+                                        rf"\(got {type(path).__name__} "):
+        rj.save_packing(path, None)
+
+
 def test_minus_zero_is_zero_in_names():
     assert rj.TriangleSurface(10, -0.0, 0.1).name == rj.TriangleSurface(10, 0.0, 0.1).name
 

@@ -20,6 +20,20 @@ def fail(name: str, allowed: str, value) -> None:
     raise ValueError(f"{name} must be {allowed} (got {value!r})")
 
 
+def kind(name: str, value, cls, allowed: str):
+    """``value`` if it is an instance of ``cls``; else the one-line TypeError
+    "<name> must be <allowed> (got <type> <value>)" (a wrong kind of object, not a wrong
+    value: the one check here that raises TypeError)."""
+    if not isinstance(value, cls):
+        fail_kind(name, allowed, value)
+    return value
+
+
+def fail_kind(name: str, allowed: str, value) -> None:
+    """Raise the one-line TypeError for ``name``, naming the type it got."""
+    raise TypeError(f"{name} must be {allowed} (got {type(value).__name__} {value!r:.200})")
+
+
 def integer(lo: int | None = None, hi: int | None = None, even: bool = False) -> Check:
     """An integer in [lo, hi] (optionally even); bools are refused."""
     allowed = "an even integer" if even else "an integer"

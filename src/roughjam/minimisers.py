@@ -1,6 +1,7 @@
 """The minimisers by name, and ``minimise``, the one-call interface."""
 from __future__ import annotations
 
+from . import checks
 from .fire import Fire, FireParams
 from .lbfgs import Lbfgs, LbfgsParams
 from .model import Configuration
@@ -29,6 +30,11 @@ def minimise(config: Configuration, surface: Surface, minimiser: str = "fire",
     Args:
         minimiser: "fire" (FIRE 2.0) or "lbfgs" (L-BFGS, finished by FIRE).
     """
+    checks.kind("config", config, Configuration, "a Configuration")
+    checks.kind("surface", surface, Surface, "a rough surface, e.g. rj.TriangleSurface(n=10, "
+                "mu=1.0, eps=0.1) or rj.smooth_disks() (the coulomb model relaxes in rj.jam)")
+    checks.kind("fire", fire, FireParams, "a FireParams")
+    checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
     m = make_minimiser(minimiser, fire, lbfgs)
     system = System(config, surface, fire.skin)
     result = m.minimise(system, surface)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
+from numbers import Integral
 from typing import Any, Callable, ClassVar
 
 import numpy as np
@@ -202,9 +203,23 @@ def available_memory() -> int | None:
     return None
 
 
+def check_kinds(surface, params, fire=FireParams(), lbfgs=LbfgsParams()) -> None:
+    """A one-line TypeError naming the first argument of ``jam`` of the wrong kind: a
+    surface that is no registered model (``models.MODELS``), parameters that are not the
+    dataclass they belong to."""
+    checks.kind("surface", surface, tuple(models.PLUGS),
+                f"a model of roughjam.models ({', '.join(models.MODELS)}), e.g. "
+                "rj.TriangleSurface(n=10, mu=1.0, eps=0.1)")
+    checks.kind("params", params, JamParams, "a JamParams")
+    checks.kind("fire", fire, FireParams, "a FireParams")
+    checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
+
+
 def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams = FireParams(),
               memory: bool = True) -> int:
-    """Refuse, before any work, a jam that cannot run: ValueError naming the parameter.
+    """Refuse, before any work, a jam that cannot run: ValueError naming the parameter
+    (TypeError for an argument of the wrong kind, ``check_kinds``, or a seed that is no
+    integer).
 
     The seed must be an integer in [0, 2^63 - 1]; the random start's box must exceed twice
     the interaction range (2 R_max (1 + max f) + skin) for the minimum-image convention;
@@ -212,6 +227,9 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     Returns the seed as an int.  ``memory`` False leaves out the memory check (a sweep
     makes it once, for its largest N).
     """
+    check_kinds(surface, params, fire)
+    if isinstance(seed, bool) or not isinstance(seed, Integral):
+        checks.fail_kind("seed", f"an integer in [0, {MAX_SEED}]", seed)
     seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
     allowed = surface.RELAXATIONS
     if params.minimiser not in allowed:
@@ -291,6 +309,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
             at each flip of dphi after that step ("flip") and at the end ("end", with the
             status in info); info holds phi, energy_per_particle, step and flips.
     """
+    checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
     seed = check_jam(surface, params, seed, fire)
     t0 = time.perf_counter()
     system, minimiser = engine(surface, random_start(params, seed), params, fire, lbfgs)

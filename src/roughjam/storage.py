@@ -32,7 +32,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from . import __version__, models
+from . import __version__, checks, models
 from .analysis import Measurements
 from .files import atomic_write
 from .fire import FireParams
@@ -145,7 +145,10 @@ def save_packing(path: str | os.PathLike, packing: Packing, overwrite: bool = Tr
         StorageError: the disk is full or read-only, or the folder not writable; an
             earlier file at ``path`` is kept.
         FileExistsError: ``path`` exists and ``overwrite`` is False.
+        TypeError: ``path`` is no path or ``packing`` no Packing.
     """
+    checks.kind("path", path, (str, os.PathLike), "a file path (str or os.PathLike)")
+    checks.kind("packing", packing, Packing, "a Packing (what rj.jam returns)")
     data = packing_bytes(packing)
     return atomic_write(path, lambda tmp: tmp.write_bytes(data), overwrite, size=len(data))
 
