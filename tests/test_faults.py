@@ -561,6 +561,32 @@ def test_save_packing_to_something_that_is_no_path_is_a_type_error(path):
         rj.save_packing(path, None)
 
 
+@pytest.mark.parametrize("command, given, word", [
+    (["draw", "{}", "-o", "p.png"], "folder", "is a folder, not a packing file"),
+    (["pressure", "{}", "--p", "1e-3:1e-2:2", "-o", "out"], "folder",
+     "is a folder, not a packing file"),
+    (["export", "{}", "-o", "p.gsd"], "fifo", "is not a regular file, not a packing file"),
+    (["figures", "{}"], "file", "is a file, not a results folder"),
+    (["draw", "{}", "-o", "p.png"], "missing", "packing file {} does not exist"),
+    (["figures", "{}"], "missing", "results folder {} does not exist")])
+def test_an_input_of_the_wrong_kind_is_one_line_saying_what_it_is(command, given, word,
+                                                                 tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    target = tmp_path / "given"
+    if given == "folder":
+        target.mkdir()
+    elif given == "file":
+        target.write_bytes(b"a packing, say")
+    elif given == "fifo":
+        os.mkfifo(target)
+    before = sorted(tmp_path.rglob("*"))
+    r = run_cli(*(a.format(target) for a in command))
+    assert r.returncode == 2 and r.stdout == ""
+    assert one_line(r.stderr) == f"roughjam: error: {target} {word}" if "{}" not in word else \
+        one_line(r.stderr) == f"roughjam: error: {word.format(target)}"
+    assert sorted(tmp_path.rglob("*")) == before
+
+
 def test_minus_zero_is_zero_in_names():
     assert rj.TriangleSurface(10, -0.0, 0.1).name == rj.TriangleSurface(10, 0.0, 0.1).name
 

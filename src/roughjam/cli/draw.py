@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..files import StorageError
-from .paths import check_output
+from .paths import check_input, check_output
 from .usage import UsageError
 
 PICTURE_FORMATS = ("png", "pdf", "svg")
@@ -16,8 +16,7 @@ def read_packing(path: Path):
     """``storage.load_packing``, any failure to read one as a one-line usage error."""
     from ..storage import PackingFileError, load_packing
 
-    if not path.is_file():
-        raise UsageError(f"packing file {path} does not exist")
+    check_input(path, "packing file")
     try:
         return load_packing(path)
     except PackingFileError as e:

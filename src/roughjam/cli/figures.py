@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from .paths import check_input
 from .usage import UsageError
 
 
@@ -25,8 +26,7 @@ def run(args) -> int:
     from ..plots import PlotError, existing_figures, write_figures
 
     for results in args.results:
-        if not results.is_dir():
-            raise UsageError(f"results folder {results} does not exist")
+        check_input(results, "results folder", folder=True)
         if not (results / "results.csv").is_file():
             raise UsageError(f"results folder {results} has no results.csv")
     results = args.results if len(args.results) > 1 else args.results[0]

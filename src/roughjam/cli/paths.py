@@ -7,6 +7,19 @@ from pathlib import Path
 from .usage import UsageError
 
 
+def check_input(path: Path, what: str, folder: bool = False) -> None:
+    """Reject an input that is missing, or of the wrong kind, saying which: ``what`` names
+    what ``path`` should be ("packing file", "results folder")."""
+    if not path.exists():
+        raise UsageError(f"{what} {path} does not exist")
+    if folder and not path.is_dir():
+        raise UsageError(f"{path} is a file, not a {what}")
+    if not folder and path.is_dir():
+        raise UsageError(f"{path} is a folder, not a {what}")
+    if not folder and not path.is_file():
+        raise UsageError(f"{path} is not a regular file, not a {what}")
+
+
 def check_output(path: Path | None, flag: str = "--output") -> None:
     """Reject an output path whose folder is missing or not writable."""
     if path is None:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..files import StorageError, atomic_write
+from .paths import check_input
 from .usage import UsageError
 
 
@@ -46,8 +47,7 @@ def _load(path: Path):
     from ..models import ModelError, require
     from ..storage import PackingFileError, load_packing
 
-    if not path.is_file():
-        raise UsageError(f"packing must be an existing file (got {path})")
+    check_input(path, "packing file")
     try:
         packing = load_packing(path)
     except PackingFileError as e:
