@@ -614,3 +614,34 @@ def test_a_jam_whose_every_particle_is_a_rattler_fails_with_its_reason():
     p = rj.jam(rj.smooth_disks(), rj.JamParams(N=16, rattler_threshold=100), seed=1)
     assert p.status == "failed" and "every particle is a rattler" in p.reason
     assert p.analysis is None
+
+
+def small_box_numbers(reason: str) -> tuple[str, str]:
+    import re
+
+    m = re.fullmatch(r"box_length (\S+) at phi=\S+ is below (\S+), too small for N=\d+", reason)
+    assert m, reason
+    return m.group(1), m.group(2)
+
+
+def test_a_jam_whose_box_becomes_too_small_fails_with_two_different_lengths():
+    p = rj.jam(rj.smooth_disks(), rj.JamParams(N=4, dphi=1e-2), seed=0)
+    assert p.status == "failed" and p.analysis is None
+    length, bound = small_box_numbers(p.reason)
+    assert float(length) < float(bound) and length != bound
+
+
+def test_a_box_just_below_its_bound_prints_two_different_numbers():
+    from types import SimpleNamespace
+
+    from roughjam.protocol import _outcome
+    from roughjam.protocol_loop import RUNNING, SMALL_BOX, ProtocolState
+
+    radii = np.array([0.5, 0.7, 0.5, 0.7])
+    bound = 5.005
+    phi = np.pi * np.sum(radii**2) / (bound * (1 - 1e-9))**2     # L 5e-9 below the bound
+    ps = ProtocolState(phi, 1e-4, 0.0, 10.0, 0.0, 0.0, SMALL_BOX, RUNNING, 0.0, 0.0, 0.0, 0.0)
+    status, reason = _outcome(ps, SimpleNamespace(radii=radii, min_box_length=bound),
+                              rj.JamParams(N=4), "fire")
+    length, shown = small_box_numbers(reason)
+    assert status == "failed" and float(length) < float(shown) == bound and length != shown
