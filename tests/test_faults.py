@@ -440,6 +440,23 @@ def test_absurd_sweeps_are_one_line_before_any_work(tmp_path, text, word):
     assert not list((tmp_path / "out").glob("packings/*.h5"))
 
 
+@pytest.mark.parametrize("option, value, word", [
+    ("dt", "5", "dt must be below sqrt(m / max(1, k_t))"),
+    ("damping", "1e6", "damping must be below 2 m / dt"),
+    ("damping_rot", "100", "damping_rot must be below m / dt")])
+def test_coulomb_options_beyond_the_stable_range_are_one_line_in_jam_and_sweep(
+        option, value, word, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = run_cli("jam", "--model", "coulomb", f"--{option.replace('_', '-')}", value, "-o", "p.h5")
+    assert r.returncode == 2 and r.stdout == "" and word in one_line(r.stderr)
+    f = tmp_path / "s.toml"
+    f.write_text(f'output = "out"\nsamples = 1\n[[grid]]\nmodel = "coulomb"\nmu = 0.5\n'
+                 f'{option} = {value}\nN = 16\n')
+    r = run_cli("sweep", f, "--workers", "1")
+    assert r.returncode == 2 and r.stdout == "" and word in one_line(r.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
 def test_a_sweep_file_that_is_not_utf8_is_one_line(tmp_path):
     f = tmp_path / "s.toml"
     f.write_bytes(SWEEP.format(out=tmp_path / "out", samples=1, N=16).encode() + b"# \xff\xfe\n")
