@@ -14,6 +14,12 @@ from d(theta)/dd = t / r and d2(theta)/dd2 = -(n t^T + t n^T) / r^2; x_j enters 
 +d and x_i through -d.  With v(h) = h^2 / 2 (h < 0) the pair's 6 x 6 block of the Hessian
 of V is d2v = grad h grad h^T + h d2h (``hessian``).
 
+Rattlers (``analysis.find_rattlers``) take their contacts with them: V_net is the sum over the
+contacts between non-rattlers only, so a rattler that keeps a tiny overlap with the network
+(h ~ -1e-13 after a minimisation) does not pin a network particle to a fixed point.  Modes
+and moduli are those of V_net on the non-rattlers' coordinates, which are the modes and
+moduli of the configuration with its rattlers deleted.
+
 Elastic moduli (``moduli``): the box is deformed by exp(gamma E) at fixed reduced
 coordinates, so every pair vector moves affinely, d(gamma) = exp(gamma E) d, while the s_i
 stay fixed (theta_ij turns under a shear, not under a dilation).  Per contact
@@ -22,7 +28,7 @@ stay fixed (theta_ij turns under a shear, not under a dilation).  Per contact
     d2h/dgamma2      = (E d)^T grad_dd h (E d) + grad_d h . E^2 d
     d2h/dd dgamma    = grad_dd h E d + E^T grad_d h,     d2h/ds dgamma = -(f''/r) t . E d
 
-and d2V/dgamma2 relaxed = sum_c [(dh/dgamma)^2 + h d2h/dgamma2] - Xi^T H^+ Xi, with
+and dV/dgamma = sum_c h dh/dgamma, d2V/dgamma2 relaxed = sum_c [(dh/dgamma)^2 + h d2h/dgamma2] - Xi^T H^+ Xi, with
 Xi = d2V/dq dgamma = -dF/dgamma.  E = I (dilation, gamma = ln lambda, A = A_0 e^{2 gamma}),
 E = [[0, 1], [0, 0]] (simple shear), E = diag(1, -1) (pure shear); then
 
@@ -30,7 +36,8 @@ E = [[0, 1], [0, 0]] (simple shear), E = diag(1, -1) (pure shear); then
     G_simple = (d2V/dgamma2) / A = d sigma_xy / dgamma,
     G_pure = (d2V/dgamma2) / (4 A) = d(sigma_xx - sigma_yy) / dgamma / 4,
 
-with sigma_ab = (1/A) sum_c h (grad_d h)_a d_b the virial stress (p = -tr sigma / 2).
+with sigma_ab = (1/A) sum_c h (grad_d h)_a d_b the virial stress (p = -tr sigma / 2
+= -(dV/dgamma at E = I) / (2 A), the network's pressure).
 """
 from __future__ import annotations
 
@@ -45,12 +52,15 @@ import scipy.sparse.linalg
 
 from . import kernels
 from .analysis import analyse, equilibrium_matrix
-from .model import Configuration, check_box
+from .model import Configuration, check_box, coincident, coincident_error
+from .models import require
 from .neighbours import PairList
 from .surfaces import Surface, n_coordinates
 
 DENSE_LIMIT = 4000          # dense eigensolver up to this many coordinates
+DENSE_RANK_LIMIT = 1000     # dense rank while the equilibrium matrix's shorter side is this short
 ZERO_MODE_TOL = 1e-9        # |lambda| below this times lambda_max counts as a zero mode
+RANK_TOL = 1e-12            # eigenvalues of A A^T below this times its norm count as zero (sparse)
 STRAINS = {"dilation": np.eye(2), "simple": np.array([[0.0, 1.0], [0.0, 0.0]]),
            "pure": np.diag([1.0, -1.0])}
 
@@ -120,9 +130,11 @@ def _h_derivatives(p, g, H):
 
 
 @nb.njit(cache=True)
-def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, ci, cj, diag, off):
-    """3 x 3 blocks of d2V = grad h grad h^T + h d2h: ``diag[i]`` sums the (i, i) blocks
-    of i's contacts, ``off[c]`` is the (i, j) block of contact c = (ci[c], cj[c]).
+def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, network, ci, cj, diag,
+                    off):
+    """3 x 3 blocks of d2V = grad h grad h^T + h d2h summed over the contacts (h < 0) with
+    both particles in ``network`` (bool, N): ``diag[i]`` sums the (i, i) blocks of i's
+    contacts, ``off[c]`` is the (i, j) block of contact c = (ci[c], cj[c]).
     Returns the number of contacts."""
     p = np.zeros(13)
     g = np.zeros(6)
@@ -131,6 +143,8 @@ def _hessian_blocks(pos, arc, rad, L, pairs, npairs, params, rough, ci, cj, diag
     m = 0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
+        if not (network[i] and network[j]):
+            continue
         h = _pair(i, j, pos, arc, rad, L, params, rough, p)
         if h >= 0.0:
             continue
@@ -185,14 +199,17 @@ def _put_block(i, j, block, transpose, fill, start, count, data, indices):
 
 
 @nb.njit(cache=True)
-def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
-    """Affine d2V/dgamma2 (returned) and Xi = d2V/dq dgamma (``xi``, N x 3) for the
-    deformation exp(gamma E); see the module docstring."""
+def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, network, E, xi):
+    """(dV/dgamma, affine d2V/dgamma2) (returned) and Xi = d2V/dq dgamma (``xi``, N x 3)
+    for the deformation exp(gamma E), summed over the contacts with both particles in
+    ``network`` (bool, N); see the module docstring."""
     p = np.zeros(13)
     xi[:, :] = 0.0
-    total = 0.0
+    first, total = 0.0, 0.0
     for k in range(npairs):
         i, j = pairs[k, 0], pairs[k, 1]
+        if not (network[i] and network[j]):
+            continue
         h = _pair(i, j, pos, arc, rad, L, params, rough, p)
         if h >= 0.0:
             continue
@@ -202,6 +219,7 @@ def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
         dh = gx * ex + gy * ey
         d2h = (ex * (p[5] * ex + p[6] * ey) + ey * (p[6] * ex + p[7] * ey)
                + gx * e2x + gy * e2y)
+        first += h * dh
         total += dh * dh + h * d2h
         # d2h / dd dgamma = grad_dd h E d + E^T grad_d h; d2h / ds dgamma = (d2h/dd ds) . E d
         mx = p[5] * ex + p[6] * ey + E[0, 0] * gx + E[1, 0] * gy
@@ -213,11 +231,17 @@ def _strain_entries(pos, arc, rad, L, pairs, npairs, params, rough, E, xi):
         xi[i, 1] -= gy * dh + h * my
         xi[i, 2] += p[4] * dh + h * ms
         xi[j, 2] += p[4] * dh + h * ms
-    return total
+    return first, total
 
 
 def _pairs(config: Configuration, surface: Surface):
-    """(wrapped positions, pair array, count): every pair that can touch (cell lists)."""
+    """(wrapped positions, pair array, count): every pair that can touch (cell lists).
+
+    Refuses a model without mechanics (``models.require``: ModelError) and two particles
+    at the same centre, whose pair has no direction (ValueError naming them)."""
+    require(surface, "mechanics")
+    if coincident(config.positions, config.box_length):
+        raise coincident_error(config.positions, config.box_length)
     reach = check_box(config, surface)
     pos = np.array(config.positions)
     plist = PairList(config.N, reach, skin=0.0, angles=False)
@@ -225,21 +249,28 @@ def _pairs(config: Configuration, surface: Surface):
     return pos, plist.pairs, plist.count
 
 
-def _kernel_args(config: Configuration, surface: Surface) -> tuple:
+def _kernel_args(config: Configuration, surface: Surface, rattler=None) -> tuple:
+    """The kernels' leading arguments, up to ``network`` (the non-rattlers; all particles
+    when ``rattler`` is None)."""
     pos, pairs, count = _pairs(config, surface)
     arc = np.ascontiguousarray(config.radii * config.angles)
+    network = (np.ones(config.N, np.bool_) if rattler is None
+               else np.ascontiguousarray(~np.asarray(rattler, np.bool_)))
     return (pos, arc, np.ascontiguousarray(config.radii), config.box_length, pairs, count,
-            surface.params, not surface.smooth)
+            surface.params, not surface.smooth, network)
 
 
-def hessian(config: Configuration, surface: Surface) -> scipy.sparse.csr_matrix:
+def hessian(config: Configuration, surface: Surface,
+            rattler: np.ndarray | None = None) -> scipy.sparse.csr_matrix:
     """The exact Hessian d2V/dq2 (3N x 3N, CSR) in q = (x_0, y_0, s_0, x_1, ...), s_i = R_i u_i.
 
     Contacts (h < 0) only; each adds the block grad h grad h^T + h d2h (module docstring).
-    On smooth surfaces (mu = 0) the s rows and columns are zero.  Assembled as 3 x 3 blocks
-    in compiled code (``_hessian_blocks``, ``_csr_arrays``), linear in N.
+    With the mask ``rattler`` (N,) the contacts that touch a rattler are left out: the
+    Hessian of V_net, whose rattler rows and columns are zero.  On smooth surfaces (mu = 0)
+    the s rows and columns are zero.  Assembled as 3 x 3 blocks in compiled code
+    (``_hessian_blocks``, ``_csr_arrays``), linear in N.
     """
-    args = _kernel_args(config, surface)
+    args = _kernel_args(config, surface, rattler)
     N, npairs = config.N, args[5]
     ci, cj = np.empty(npairs, np.int64), np.empty(npairs, np.int64)
     diag, off = np.empty((N, 3, 3)), np.empty((npairs, 3, 3))
@@ -306,26 +337,58 @@ def _spectrum(H: scipy.sparse.csr_matrix, k: int | None):
     return w[order], v[:, order], scale
 
 
+def rank(A: scipy.sparse.spmatrix) -> int:
+    """Rank of the sparse matrix A (m x n): dense ``numpy.linalg.matrix_rank`` while
+    min(m, n) <= DENSE_RANK_LIMIT, otherwise from the Gram matrix of the shorter side,
+
+        rank A = m' - z,   z = dim null(M),   M = A A^T (m' = m <= n) or A^T A (m' = n < m),
+
+    whose nullity z (the floppy modes and translations, or the states of self-stress) is
+    small; z counts the eigenvalues lambda < RANK_TOL ||M||_1 (singular values of A below
+    sqrt(RANK_TOL) ||A||), found by shift-invert Lanczos (``eigsh``) at sigma =
+    -1e-7 ||M||_1, k doubled until the k-th lowest is no longer zero.  Rows and columns of
+    zeros are dropped first (the torque rows at mu = 0)."""
+    A = scipy.sparse.csr_matrix(A)
+    A.eliminate_zeros()
+    A = scipy.sparse.csc_matrix(A[np.diff(A.indptr) > 0])
+    A = A[:, np.diff(A.indptr) > 0]
+    if min(A.shape) <= DENSE_RANK_LIMIT:
+        return int(np.linalg.matrix_rank(A.toarray()))
+    M = (A @ A.T if A.shape[0] <= A.shape[1] else A.T @ A).tocsc()
+    n = M.shape[0]
+    scale = float(scipy.sparse.linalg.norm(M, 1))
+    k = 16
+    while True:
+        k = min(k, n - 1)
+        w = scipy.sparse.linalg.eigsh(M, k=k, sigma=-1e-7 * scale, which="LM",
+                                      return_eigenvectors=False)
+        z = int(np.sum(w < RANK_TOL * scale))
+        if z < k or k == n - 1:
+            return n - z
+        k *= 2
+
+
 def modes(config: Configuration, surface: Surface, analysis=None,
           k: int | None = None) -> Modes:
     """Eigenmodes of the Hessian restricted to the non-rattlers (``mechanical_coordinates``).
 
     Dense (all modes) up to DENSE_LIMIT coordinates or with ``k`` None; otherwise the lowest
-    ``k`` by shift-invert Lanczos (``eigsh``).  ``analysis`` defaults to ``analyse``.
+    ``k`` by shift-invert Lanczos (``eigsh``).  The counting uses the rank of the sparse
+    equilibrium matrix (``rank``).  ``analysis`` defaults to ``analyse``.
     """
     analysis = analysis or analyse(config, surface)
     if analysis.rattler.all():
         raise ValueError("packing must have non-rattlers (every particle is a rattler)")
     coords = mechanical_coordinates(surface, analysis.rattler)
-    H = hessian(config, surface)[coords][:, coords]
+    H = hessian(config, surface, analysis.rattler)[coords][:, coords]
     w, v, scale = _spectrum(H, k)
     zero = np.abs(w) < ZERO_MODE_TOL * scale
     T = translations(coords)
     overlap = np.linalg.svd(T.T @ v[:, zero], compute_uv=False) if zero.any() else np.zeros(0)
-    A, _ = equilibrium_matrix(config, surface, analysis)
-    rank = np.linalg.matrix_rank(A)
+    A, _ = equilibrium_matrix(config, surface, analysis, sparse=True)
+    r = rank(A)
     return Modes(w, v, coords, int(zero.sum()), int(np.sum(overlap > 1 - 1e-6)),
-                 len(coords) - 2 - rank, A.shape[1] - rank)
+                 len(coords) - 2 - r, A.shape[1] - r)
 
 
 @dataclass(frozen=True)
@@ -333,7 +396,8 @@ class Moduli:
     """Zero-temperature linear-response moduli (per unit area) and their affine parts.
 
     bulk = -dp/d ln A, shear_simple = d sigma_xy/dgamma, shear_pure = d(sigma_xx -
-    sigma_yy)/dgamma / 4 (module docstring); ``*_affine`` without the non-affine relaxation.
+    sigma_yy)/dgamma / 4 (module docstring); ``*_affine`` without the non-affine relaxation;
+    ``pressure`` the virial pressure of the network (contacts between non-rattlers).
     """
 
     bulk: float
@@ -371,19 +435,20 @@ def _relaxed_solver(H: scipy.sparse.csr_matrix, coords: np.ndarray):
 
 def moduli_of(config: Configuration, surface: Surface, analysis) -> Moduli:
     """B, G_simple, G_pure of a force-balanced configuration; ``analysis`` (``analyse``)
-    gives the rattlers, which are excluded, and the virial pressure p."""
+    gives the rattlers, which are excluded with their contacts (V_net, module docstring).
+    The pressure p is that of the network, -(dV_net/dgamma at E = I) / (2 A)."""
     if analysis.rattler.all():
         raise ValueError("packing must have non-rattlers (every particle is a rattler)")
-    args = _kernel_args(config, surface)
+    args = _kernel_args(config, surface, analysis.rattler)
     coords = mechanical_coordinates(surface, analysis.rattler)
-    solve = _relaxed_solver(hessian(config, surface), coords)
+    solve = _relaxed_solver(hessian(config, surface, analysis.rattler), coords)
     A = config.box_length**2
     xi = np.zeros((config.N, 3))
     out = {}
     for name, E in STRAINS.items():
-        affine = _strain_entries(*args, np.ascontiguousarray(E), xi)
-        out[name] = (affine, affine - solve(xi.ravel()[coords]))
-    p = analysis.measurements.pressure
+        first, affine = _strain_entries(*args, np.ascontiguousarray(E), xi)
+        out[name] = (affine, affine - solve(xi.ravel()[coords]), first)
+    p = -out["dilation"][2] / (2 * A)
     return Moduli(out["dilation"][1] / (4 * A) + p, out["simple"][1] / A,
                   out["pure"][1] / (4 * A), out["dilation"][0] / (4 * A) + p,
                   out["simple"][0] / A, out["pure"][0] / (4 * A), p)

@@ -22,15 +22,55 @@ model touches.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, ClassVar, Mapping, Protocol
 
 from . import coulomb
 from .analysis import analyse as rough_analyse
 from .coulomb import CoulombModel
 from .minimisers import make_minimiser
 from .model import contacts as rough_contacts
-from .surfaces import SineSurface, TriangleSurface
+from .surfaces import PROFILES, TriangleSurface
 from .system import System
+
+class Model(Protocol):
+    """What every model is: its declarations (module docstring) and what the protocol,
+    files, sweeps and the command line read of any model."""
+
+    key: ClassVar[str]
+    FIELDS: ClassVar[dict]
+    REQUIRED: ClassVar[tuple]
+    TITLE: ClassVar[str]
+    HELP: ClassVar[dict]
+    RELAXATIONS: ClassVar[tuple]
+    CAPABILITIES: ClassVar[frozenset]
+    BASELINE: ClassVar[bool]
+
+    @property
+    def max_f(self) -> float:
+        """How far beyond R_i + R_j a pair can touch, in units of R_i + R_j (0 for disks)."""
+
+    @property
+    def max_slope(self) -> float:
+        """The largest |f_t / f_n| of a contact: the effective friction coefficient."""
+
+    @property
+    def smooth(self) -> bool:
+        """True when the model is exactly frictionless harmonic disks."""
+
+    @property
+    def label(self) -> str:
+        """A label for plots (matplotlib mathtext)."""
+
+    @property
+    def name(self) -> str:
+        """A readable token for file names."""
+
+    def check_size(self, radius_small: float) -> None:
+        """Refuse (ValueError naming the parameter) particles too small for the model."""
+
+    def to_attrs(self) -> dict:
+        """``model`` (the key) and every parameter, as file attributes."""
+
 
 # what a model may declare: files for viewers, trajectories, the Hessian and moduli,
 # compression to target pressures (which needs the Hessian's moduli)
@@ -75,10 +115,22 @@ COULOMB = Plug(engine=coulomb.engine,
                                                                                  dataset),
                read_state=lambda model, f, config: coulomb.read_state(f, config))
 
-PLUGS: dict[type, Plug] = {TriangleSurface: ROUGH, SineSurface: ROUGH, CoulombModel: COULOMB}
+# the registry: every rough surface of surfaces.PROFILES, then the other models
+PLUGS: dict[type, Plug] = {**{cls: ROUGH for cls in PROFILES.values()}, CoulombModel: COULOMB}
 MODELS: dict[str, type] = {cls.key: cls for cls in PLUGS}
 DEFAULT = TriangleSurface.key       # the paper's model, where none is named
 LEGACY = "rough"                    # 0.2.0's word for a rough surface (its profile named apart)
+
+
+def register(cls: type, code: Plug = ROUGH) -> None:
+    """Add a model at run time, as a line in ``PLUGS`` (and, for a rough surface, in
+    ``surfaces.PROFILES``) does in the source; ValueError if its key is taken."""
+    if cls.key in MODELS:
+        raise ValueError(f"model {cls.key!r} is registered already")
+    PLUGS[cls] = code
+    MODELS[cls.key] = cls
+    if code is ROUGH:
+        PROFILES[cls.key] = cls
 
 
 def plug(model) -> Plug:

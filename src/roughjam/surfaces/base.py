@@ -4,7 +4,7 @@ A surface is a frozen dataclass of its parameters.  The pair kernels see it only
 through ``params``, a namedtuple of float64 whose *type* selects the compiled
 profile (``kernels.profile``, the one dispatch); everything else in the package
 (the minimisers, analysis, storage, sweeps, the command line, plots) uses only the
-members below.  ``docs/adding-a-surface.md`` says how to add one.
+members below.  ``docs/adding-a-model.md`` says how to add one.
 """
 from __future__ import annotations
 
@@ -37,6 +37,10 @@ class RoughModel:
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
                                                    "pressure"})
 
+    def check_size(self, radius_small: float) -> None:
+        """A rough surface has no limit tied to the particles' size (FIRE's time step
+        follows the stiffness, ``stiffness``)."""
+
     @classmethod
     def from_attrs(cls, attrs):
         """The surface of file attributes (a mapping with at least its ``FIELDS``)."""
@@ -66,6 +70,8 @@ class Surface(Protocol):
     """
 
     key: ClassVar[str]
+    PARAMS: ClassVar[type]  # the namedtuple type of ``params``: it selects KERNEL
+    KERNEL: ClassVar        # the compiled profile (omega, params) -> (f, f', f'')
     FIELDS: ClassVar[dict[str, type]]
 
     @property
