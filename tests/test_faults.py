@@ -546,7 +546,7 @@ SURFACE, PARAMS = rj.TriangleSurface(10000, 0.5, 0.1), rj.JamParams(N=16)
 
 
 @pytest.mark.parametrize("call, word", [
-    (lambda v: rj.jam(v, PARAMS), "surface must be a model of roughjam.models (triangle, sine"),
+    (lambda v: rj.jam(v, PARAMS), "surface must be a model of roughjam.models, one of the models triangle, sine"),
     (lambda v: rj.jam(SURFACE, v), "params must be a JamParams"),
     (lambda v: rj.jam(SURFACE, PARAMS, v), "seed must be an integer"),
     (lambda v: rj.jam(SURFACE, PARAMS, 0, v), "fire must be a FireParams"),

@@ -218,7 +218,8 @@ def test_a_registered_surface_runs_its_own_compiled_profile(registered):
 
 
 def test_a_model_that_is_not_registered_is_one_line():
-    with pytest.raises(TypeError, match="model must be one of the models"):
+    with pytest.raises(TypeError, match="surface must be a model of roughjam.models, one of "
+                                        "the models triangle, sine, coulomb"):
         rj.jam(Tagged(tag=1), rj.JamParams(N=16), seed=0)
     with pytest.raises(ValueError, match="registered already"):
         models.register(rj.TriangleSurface)

@@ -31,8 +31,8 @@ def minimise(config: Configuration, surface: Surface, minimiser: str = "fire",
         minimiser: "fire" (FIRE 2.0) or "lbfgs" (L-BFGS, finished by FIRE).
     """
     checks.kind("config", config, Configuration, "a Configuration")
-    checks.kind("surface", surface, Surface, "a rough surface, e.g. rj.TriangleSurface(n=10, "
-                "mu=1.0, eps=0.1) or rj.smooth_disks() (the coulomb model relaxes in rj.jam)")
+    checks.kind("surface", surface, Surface, "a rough surface (roughjam.surfaces.Surface, e.g. "
+                "rj.smooth_disks()); the other models relax in rj.jam")
     checks.kind("fire", fire, FireParams, "a FireParams")
     checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
     m = make_minimiser(minimiser, fire, lbfgs)

@@ -208,8 +208,7 @@ def check_kinds(surface, params, fire=FireParams(), lbfgs=LbfgsParams()) -> None
     surface that is no registered model (``models.MODELS``), parameters that are not the
     dataclass they belong to."""
     checks.kind("surface", surface, tuple(models.PLUGS),
-                f"a model of roughjam.models ({', '.join(models.MODELS)}), e.g. "
-                "rj.TriangleSurface(n=10, mu=1.0, eps=0.1)")
+                f"a model of roughjam.models, one of the models {', '.join(models.MODELS)}")
     checks.kind("params", params, JamParams, "a JamParams")
     checks.kind("fire", fire, FireParams, "a FireParams")
     checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
