@@ -440,6 +440,23 @@ def test_absurd_sweeps_are_one_line_before_any_work(tmp_path, text, word):
     assert not list((tmp_path / "out").glob("packings/*.h5"))
 
 
+@pytest.mark.parametrize("option, value, word", [
+    ("dt", "5", "dt must be below sqrt(m / max(1, k_t))"),
+    ("damping", "1e6", "damping must be below 2 m / dt"),
+    ("damping_rot", "100", "damping_rot must be below m / dt")])
+def test_coulomb_options_beyond_the_stable_range_are_one_line_in_jam_and_sweep(
+        option, value, word, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = run_cli("jam", "--model", "coulomb", f"--{option.replace('_', '-')}", value, "-o", "p.h5")
+    assert r.returncode == 2 and r.stdout == "" and word in one_line(r.stderr)
+    f = tmp_path / "s.toml"
+    f.write_text(f'output = "out"\nsamples = 1\n[[grid]]\nmodel = "coulomb"\nmu = 0.5\n'
+                 f'{option} = {value}\nN = 16\n')
+    r = run_cli("sweep", f, "--workers", "1")
+    assert r.returncode == 2 and r.stdout == "" and word in one_line(r.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
 def test_a_sweep_file_that_is_not_utf8_is_one_line(tmp_path):
     f = tmp_path / "s.toml"
     f.write_bytes(SWEEP.format(out=tmp_path / "out", samples=1, N=16).encode() + b"# \xff\xfe\n")
@@ -465,10 +482,126 @@ def test_a_tls_scheduler_without_certificates_is_one_line(tmp_path):
     assert r.returncode == 1 and "tls://127.0.0.1" in one_line(r.stderr)
 
 
+def no_cluster(*_):
+    raise AssertionError("a cluster was started")
+
+
+@pytest.mark.parametrize("workers", ["100000", "0"])
+def test_absurd_workers_are_one_line_naming_the_bound_before_any_cluster(tmp_path, monkeypatch,
+                                                                         workers):
+    import roughjam.sweep
+
+    monkeypatch.setattr(roughjam.sweep, "_connect", no_cluster)
+    f = sweep_file(tmp_path, tmp_path / "out", samples=1)
+    r = run_cli("sweep", f, "--workers", workers)
+    bound = 4 * os.cpu_count()
+    assert r.returncode == 2 and r.stdout == ""
+    assert f"--workers must be an integer in [1, {bound}]" in one_line(r.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_are_bounded_by_the_memory_too(tmp_path, monkeypatch):
+    import roughjam.sweep
+
+    monkeypatch.setattr(roughjam.sweep, "_connect", no_cluster)
+    monkeypatch.setattr(roughjam.sweep, "physical_memory", lambda: 2**30)    # 1 GiB: 3 workers
+    monkeypatch.setattr(os, "cpu_count", lambda: 64)
+    r = run_cli("sweep", sweep_file(tmp_path, tmp_path / "out", samples=1), "--workers", "4")
+    assert r.returncode == 2 and "in [1, 3] (1.0 GiB of memory" in one_line(r.stderr)
+    sweep = load_sweep(sweep_file(tmp_path, tmp_path / "out", samples=1))
+    with pytest.raises(roughjam.sweep.SweepError, match=r"workers must be an integer in \[1, 3\]"):
+        roughjam.sweep.execute(sweep, workers=4)
+    assert not (tmp_path / "out" / ".lock").exists()
+
+
+@pytest.mark.parametrize("trajectory", ["same.gsd", "sub/../same.gsd", "link.gsd", "hard.gsd"])
+def test_jam_output_and_trajectory_naming_one_file_are_refused_before_the_jam(
+        tmp_path, monkeypatch, trajectory):
+    import roughjam.protocol
+
+    def no_jam(*_, **__):
+        raise AssertionError("the jam ran")
+
+    monkeypatch.setattr(roughjam.protocol, "jam", no_jam)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "link.gsd").symlink_to(tmp_path / "same.gsd")      # dangling until written
+    if trajectory == "hard.gsd":
+        (tmp_path / "same.gsd").write_bytes(b"an older packing")
+        os.link(tmp_path / "same.gsd", tmp_path / "hard.gsd")
+    before = sorted(tmp_path.rglob("*"))
+    r = run_cli("jam", "--N", "16", "-o", "same.gsd", "--overwrite", "--trajectory", trajectory)
+    assert r.returncode == 2 and r.stdout == ""
+    assert "are the same file" in one_line(r.stderr)
+    assert sorted(tmp_path.rglob("*")) == before
+
+
 def test_draw_refuses_an_absurd_resolution(results, tmp_path):
     packing = sorted((results / "packings").glob("*.h5"))[0]
     r = run_cli("draw", packing, "-o", tmp_path / "p.png", "--dpi", "100000", timeout=120)
     assert r.returncode == 2 and "--dpi must be" in one_line(r.stderr)
+
+
+SURFACE, PARAMS = rj.TriangleSurface(10000, 0.5, 0.1), rj.JamParams(N=16)
+
+
+@pytest.mark.parametrize("call, word", [
+    (lambda v: rj.jam(v, PARAMS), "surface must be a model of roughjam.models, one of the models triangle, sine"),
+    (lambda v: rj.jam(SURFACE, v), "params must be a JamParams"),
+    (lambda v: rj.jam(SURFACE, PARAMS, v), "seed must be an integer"),
+    (lambda v: rj.jam(SURFACE, PARAMS, 0, v), "fire must be a FireParams"),
+    (lambda v: rj.jam(SURFACE, PARAMS, 0, lbfgs=v), "lbfgs must be an LbfgsParams"),
+    (lambda v: rj.protocol.check_jam(v, PARAMS, 0), "surface must be a model"),
+    (lambda v: rj.protocol.check_jam(SURFACE, v, 0), "params must be a JamParams"),
+    (lambda v: rj.minimise(v, SURFACE), "config must be a Configuration"),
+    (lambda v: rj.minimise(rj.Configuration(np.zeros((2, 2)) + [[0, 0], [1, 1]], np.zeros(2),
+                                            np.full(2, 0.5), 10.0), v),
+     "surface must be a rough surface"),
+    (lambda v: rj.save_packing("never-written.h5", v), "packing must be a Packing")])
+@pytest.mark.parametrize("value", ["triangle", None, {"N": 16}])
+def test_arguments_of_the_wrong_kind_are_one_line_type_errors_naming_them(call, word, value,
+                                                                         tmp_path, monkeypatch):
+    import roughjam.protocol  # noqa: F401  (rj.protocol)
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(TypeError) as e:
+        call(value)
+    assert word in str(e.value) and "\n" not in str(e.value)
+    assert type(value).__name__ in str(e.value)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("path", [None, 3.0, {"file": "p.h5"}])
+def test_save_packing_to_something_that_is_no_path_is_a_type_error(path):
+    with pytest.raises(TypeError, match=r"^path must be a file path \(str or os.PathLike\) "
+                                        rf"\(got {type(path).__name__} "):
+        rj.save_packing(path, None)
+
+
+@pytest.mark.parametrize("command, given, word", [
+    (["draw", "{}", "-o", "p.png"], "folder", "is a folder, not a packing file"),
+    (["pressure", "{}", "--p", "1e-3:1e-2:2", "-o", "out"], "folder",
+     "is a folder, not a packing file"),
+    (["export", "{}", "-o", "p.gsd"], "fifo", "is not a regular file, not a packing file"),
+    (["figures", "{}"], "file", "is a file, not a results folder"),
+    (["draw", "{}", "-o", "p.png"], "missing", "packing file {} does not exist"),
+    (["figures", "{}"], "missing", "results folder {} does not exist")])
+def test_an_input_of_the_wrong_kind_is_one_line_saying_what_it_is(command, given, word,
+                                                                 tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    target = tmp_path / "given"
+    if given == "folder":
+        target.mkdir()
+    elif given == "file":
+        target.write_bytes(b"a packing, say")
+    elif given == "fifo":
+        os.mkfifo(target)
+    before = sorted(tmp_path.rglob("*"))
+    r = run_cli(*(a.format(target) for a in command))
+    assert r.returncode == 2 and r.stdout == ""
+    assert one_line(r.stderr) == f"roughjam: error: {target} {word}" if "{}" not in word else \
+        one_line(r.stderr) == f"roughjam: error: {word.format(target)}"
+    assert sorted(tmp_path.rglob("*")) == before
 
 
 def test_minus_zero_is_zero_in_names():
@@ -498,3 +631,34 @@ def test_a_jam_whose_every_particle_is_a_rattler_fails_with_its_reason():
     p = rj.jam(rj.smooth_disks(), rj.JamParams(N=16, rattler_threshold=100), seed=1)
     assert p.status == "failed" and "every particle is a rattler" in p.reason
     assert p.analysis is None
+
+
+def small_box_numbers(reason: str) -> tuple[str, str]:
+    import re
+
+    m = re.fullmatch(r"box_length (\S+) at phi=\S+ is below (\S+), too small for N=\d+", reason)
+    assert m, reason
+    return m.group(1), m.group(2)
+
+
+def test_a_jam_whose_box_becomes_too_small_fails_with_two_different_lengths():
+    p = rj.jam(rj.smooth_disks(), rj.JamParams(N=4, dphi=1e-2), seed=0)
+    assert p.status == "failed" and p.analysis is None
+    length, bound = small_box_numbers(p.reason)
+    assert float(length) < float(bound) and length != bound
+
+
+def test_a_box_just_below_its_bound_prints_two_different_numbers():
+    from types import SimpleNamespace
+
+    from roughjam.protocol import _outcome
+    from roughjam.protocol_loop import RUNNING, SMALL_BOX, ProtocolState
+
+    radii = np.array([0.5, 0.7, 0.5, 0.7])
+    bound = 5.005
+    phi = np.pi * np.sum(radii**2) / (bound * (1 - 1e-9))**2     # L 5e-9 below the bound
+    ps = ProtocolState(phi, 1e-4, 0.0, 10.0, 0.0, 0.0, SMALL_BOX, RUNNING, 0.0, 0.0, 0.0, 0.0)
+    status, reason = _outcome(ps, SimpleNamespace(radii=radii, min_box_length=bound),
+                              rj.JamParams(N=4), "fire")
+    length, shown = small_box_numbers(reason)
+    assert status == "failed" and float(length) < float(shown) == bound and length != shown
