@@ -662,3 +662,63 @@ def test_a_box_just_below_its_bound_prints_two_different_numbers():
                               rj.JamParams(N=4), "fire")
     length, shown = small_box_numbers(reason)
     assert status == "failed" and float(length) < float(shown) == bound and length != shown
+
+
+# ------------------------------------------------------------------ pressure series
+
+
+@pytest.fixture(scope="module")
+def jammed_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("jammed") / "p.h5"
+    rj.save_packing(path, rj.jam(rj.smooth_disks(), rj.JamParams(N=32), seed=0))
+    return path
+
+
+@pytest.mark.parametrize("spec, word", [("1e6", "p must be at most 1"),
+                                        ("1e-6:1e-2:100000000", "at most 1000 pressures")])
+def test_pressures_out_of_bounds_are_one_line_before_any_folder(jammed_file, tmp_path, spec,
+                                                                 word):
+    r = run_cli("pressure", jammed_file, "--p", spec, "-o", tmp_path / "out")
+    assert r.returncode == 2 and word in one_line(r.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_with_too_many_pressures_is_refused(tmp_path):
+    f = sweep_file(tmp_path, tmp_path / "out", samples=1)
+    f.write_text(f.read_text() + '[pressure]\np = "1e-5:1e-2:5000"\n')
+    r = run_cli("sweep", f)
+    assert r.returncode == 2 and "at most 1000 pressures" in one_line(r.stderr)
+
+
+def test_a_pressure_series_into_a_read_only_folder_is_one_line(disk, jammed_file):
+    mnt, read_only = disk
+    read_only()
+    r = run_cli("pressure", jammed_file, "--p", "1e-4:1e-3:2", "-o", mnt / "out")
+    assert r.returncode == 1 and "Read-only file system" in one_line(r.stderr)
+
+
+def test_a_full_disk_keeps_the_states_written_and_lists_only_them(disk, jammed_file):
+    import json
+
+    mnt, _ = disk
+    fill(mnt, leave=60_000)             # room for the summary and about one state
+    r = run_cli("pressure", jammed_file, "--p", "1e-4:1e-2:6", "-o", mnt / "out")
+    assert r.returncode == 1 and "No space left on device" in r.stderr
+    written = sorted(p.name for p in (mnt / "out").glob("p*.h5"))
+    if (mnt / "out" / "pressure.json").exists():
+        listed = [s["file"] for s in json.loads((mnt / "out" / "pressure.json").read_text())["states"]]
+        assert listed == written
+    for name in written:
+        assert rj.load_packing(mnt / "out" / name).jammed
+    assert no_part_files(mnt)
+
+
+def test_a_rerun_after_a_stop_does_not_list_old_states_as_its_own(jammed_file, tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    assert run_cli("pressure", jammed_file, "--p", "1e-4", "-o", out).returncode == 0
+    (out / "pressure.json").unlink()                    # as if stopped before the summary
+    r = run_cli("pressure", jammed_file, "--p", "2e-4", "-o", out)
+    assert r.returncode == 1 and "--overwrite" in r.stderr
+    assert json.loads((out / "pressure.json").read_text())["states"] == []

@@ -59,6 +59,8 @@ class PressureParams:
             raise ValueError(f"n_modes must be >= 0 (got {self.n_modes!r})")
 
 
+MAX_TARGETS = 1000         # target pressures of one series
+MAX_PRESSURE = 1.0         # k_n = 1: overlaps of the order of the radii, beyond the model
 MODULI = {"B": "bulk", "G_simple": "shear_simple", "G_pure": "shear_pure", "G": "shear"}
 
 
@@ -232,10 +234,14 @@ def compress(packing, pressures, params: PressureParams = PressureParams(), prog
 
 def pressure_targets(spec) -> np.ndarray:
     """Target pressures from 'LO:HI:K' (K >= 2 values log-spaced from LO to HI), one number,
-    or a list of numbers; raises ValueError unless they are finite, > 0 and increasing."""
+    or a list of numbers; raises ValueError unless they are finite, > 0, increasing, at most
+    ``MAX_PRESSURE`` (with k_n = 1 the overlaps are then of the order of the radii) and at
+    most ``MAX_TARGETS`` of them."""
     try:
         if isinstance(spec, str):
             parts = [float(x) for x in spec.split(":")]
+            if len(parts) == 3 and parts[2] == int(parts[2]) and parts[2] > MAX_TARGETS:
+                raise OverflowError
             if len(parts) == 3 and parts[2] == int(parts[2]) and parts[2] >= 2:
                 values = np.geomspace(parts[0], parts[1], int(parts[2]))
             elif len(parts) == 1:
@@ -247,12 +253,20 @@ def pressure_targets(spec) -> np.ndarray:
             if not items or any(isinstance(x, bool) or not isinstance(x, (int, float))
                                 for x in items):
                 raise ValueError
+            if len(items) > MAX_TARGETS:
+                raise OverflowError
             values = np.array(items, dtype=float)
+    except OverflowError:
+        raise ValueError(f"p must give at most {MAX_TARGETS} pressures (got {spec!r})"[:200]) \
+            from None
     except ValueError:
         raise ValueError(f"p must be 'LO:HI:K' with K >= 2, a number or a list of numbers "
                          f"(got {spec!r})") from None
     if not (np.all(np.isfinite(values)) and np.all(values > 0)) or np.any(np.diff(values) <= 0):
         raise ValueError(f"p must give increasing pressures > 0 (got {spec!r})")
+    if values[-1] > MAX_PRESSURE:
+        raise ValueError(f"p must be at most {MAX_PRESSURE:g}: overlaps of the order of the radii "
+                         f"are beyond the harmonic contact model (got {values[-1]:g})")
     return values
 
 

@@ -83,13 +83,18 @@ def run(args) -> int:
     summary = out / "pressure.json"
     if summary.exists() and not args.overwrite:
         raise UsageError(f"{summary} exists (use --overwrite to replace it)")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        print(f"roughjam: error: cannot make {out} ({e.strerror or e})", file=sys.stderr)
+        return 1
     records = []
 
     def progress(state):
         k = len(records)
-        records.append(state.record() | {"file": f"p{k}.h5"})
-        save_packing(out / f"p{k}.h5", as_packing(packing, state), overwrite=args.overwrite)
+        name = f"p{k}.h5"           # the record only once its file is written
+        save_packing(out / name, as_packing(packing, state), overwrite=args.overwrite)
+        records.append(state.record() | {"file": name})
         r = records[-1]
         line = (f"p = {r['pressure']:.3e}  phi = {r['phi']:.6f}  z = {r['z']:.4f}  "
                 f"n_m = {r['n_m']:.4f}  ")
@@ -107,7 +112,11 @@ def run(args) -> int:
     except Unjammed as e:
         print(f"roughjam pressure: stopped: {e}", file=sys.stderr)
         status = 1
-    except (StorageError, FileExistsError) as e:
+    except FileExistsError as e:
+        print(f"roughjam: error: {e}; a series stopped before its end leaves its files: "
+              "pass --overwrite to replace them", file=sys.stderr)
+        status = 1
+    except (StorageError, OSError) as e:
         print(f"roughjam: error: {e}", file=sys.stderr)
         status = 1
     failed = sum(not r["converged"] for r in records)
