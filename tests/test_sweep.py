@@ -348,7 +348,7 @@ def test_a_sweep_runs_the_coulomb_baseline_beside_rough_disks(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("extra, message", [
-    ('model = "granular"\n', "grid[0].model must be 'rough' or 'coulomb'"),
+    ('model = "granular"\n', "grid[0].model must be one of 'triangle', 'sine', 'coulomb'"),
     ('eps = 0.1\n', "unknown key grid[0].eps for model 'coulomb'")])
 def test_bad_coulomb_grids_are_one_line(tmp_path, extra, message):
     text = COULOMB.format(out=tmp_path / "out").replace('model = "coulomb"\n',
