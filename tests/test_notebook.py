@@ -28,5 +28,5 @@ def test_tutorial_notebook_executes_and_shows_its_pictures(tmp_path):
     assert len(packing["text/plain"]) < 200 and "image/png" in packing
     assert "image/png" in shown["packing.draw(region=(2, 6, 2, 6))"][0]
     assert "image/png" in shown["plt.show()"][0]
-    table = shown['aggregate[["profile", "mu", "jammed", "z_J_mean", "z_J_sem", "n_m_mean"]]'][0]
+    table = shown['aggregate[["model", "mu", "jammed", "z_J_mean", "z_J_sem", "n_m_mean"]]'][0]
     assert table["text/plain"].count("coulomb") == 3 and table["text/plain"].count("triangle") == 3
