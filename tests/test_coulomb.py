@@ -186,8 +186,9 @@ def test_tangential_state_survives_rebuilds_and_rescaling_bit_for_bit():
 def test_a_full_pair_list_grows_without_changing_the_trajectory():
     a, b = sheared(steps=0), sheared(steps=0)
     n = b.count
-    b.pairs, b.table, b.xi = b.pairs[:n].copy(), b.table[:, :n].copy(), b.xi[:n].copy()
-    b.keys, b.saved = b.keys[:n].copy(), b.saved[:n].copy()
+    s = b.springs
+    b.springs = s._replace(pairs=s.pairs[:n].copy(), table=s.table[:, :n].copy(),
+                           xi=s.xi[:n].copy(), keys=s.keys[:n].copy(), saved=s.saved[:n].copy())
     b.set_box(b.L * 0.97)
     a.set_box(a.L * 0.97)
     a.run(3000)
@@ -374,3 +375,28 @@ def test_coulomb_options_beyond_the_stable_range_are_one_line_before_any_jam(
     from roughjam.sweep import SweepError, load_sweep
     with pytest.raises(SweepError, match=word.replace("(", r"\(").replace(")", r"\)")):
         load_sweep(f)
+
+
+# Coulomb jams of N = 16 disks at seed 0 whose packings must not change: their MD steps and
+# the sha256 (golden.digest) of positions, angles, radii and the tangential state (pairs, xi),
+# recorded with the model in one module (coulomb.py, before the coulomb/ package).
+PINNED = {
+    "mu0": (dict(mu=0.0), 8743685,
+            "6e2be161b7b169dc770f1bc66ac4cf8caaee76743a0ff17b4f8f0e15c210dd4e"),
+    "mu0.5": (dict(mu=0.5), 7304218,
+              "21b067691754bfdf610dbb34524792898aee47a436d4c088939c912e7e529370"),
+    "mu1": (dict(mu=1.0), 7254764,
+            "4b66f6f7e562094442bb6ae270f7362203a61e4036a321a6557dd582eb46fe55"),
+    "mu0.5-local0.3": (dict(mu=0.5, local_damping=0.3), 9615287,
+                       "c9aead2fd5771f40729dff8cbd2f7594250f5c092a507ecd874234230746053a"),
+}
+
+
+@pytest.mark.parametrize("options, md_steps, sha", PINNED.values(), ids=PINNED.keys())
+def test_coulomb_jams_are_bit_for_bit_those_recorded(options, md_steps, sha):
+    from golden import digest
+
+    p = jam(CoulombModel(**options), JamParams(N=16), seed=0)
+    c = p.config
+    assert p.jammed and p.md_steps == md_steps
+    assert digest([c.positions, c.angles, c.radii, c.pairs, c.xi]) == sha

@@ -59,14 +59,15 @@ def test_there_is_no_import_circle():
 
 
 SURFACE_PARAMETERS = {"n", "mu", "eps"}
+OWN_FOLDERS = ("surfaces", "coulomb")    # the surfaces' modules, the Coulomb model's modules
 
 
-@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name != "surfaces"
-                                  and p.name not in ("kernels.py", "coulomb.py")], ids=name)
+@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in OWN_FOLDERS
+                                  and p.name != "kernels.py"], ids=name)
 def test_only_the_surface_modules_name_the_surface_parameters(path):
     """Outside surfaces/ (and the one dispatch in kernels.py; the Coulomb model's own
-    modules, coulomb.py and cli/coulomb.py, name its mu), code reaches a surface's
-    parameters only through the Surface contract, never as surface.n, .mu or .eps."""
+    modules, coulomb/, name its mu), code reaches a surface's parameters only through the
+    Surface contract, never as surface.n, .mu or .eps."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Attribute) and node.attr in SURFACE_PARAMETERS:
             raise AssertionError(f"{path.name}:{node.lineno} reads .{node.attr}")
@@ -75,8 +76,8 @@ def test_only_the_surface_modules_name_the_surface_parameters(path):
 MODEL_NAMES = {"triangle", "sine", "coulomb", "rough"}
 
 
-@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name != "surfaces"
-                                  and p.name not in ("models.py", "coulomb.py")], ids=name)
+@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in OWN_FOLDERS
+                                  and p.name != "models.py"], ids=name)
 def test_only_the_registry_and_the_models_name_a_model(path):
     """Outside models.py and the models' own modules, code reaches a model through the
     registry and its declarations: no model's name as a string, no probing with hasattr
