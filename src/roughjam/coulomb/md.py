@@ -101,9 +101,8 @@ def md_loop(disks, L, springs, state, c):
     pairs, table, ref, rank, skin = (springs.pairs, springs.table, springs.ref, springs.rank,
                                      springs.skin)
     xi, keys, saved = springs.xi, springs.keys, springs.saved
-    mu, k_t, dt, ke_tol = c.mu, c.k_t, c.dt, c.ke_tol
-    min_md_steps, max_md_steps, floor, alpha = c.min_md_steps, c.max_md_steps, c.floor, \
-        c.local_damping
+    mu, k_t, dt, ke_tol, floor, alpha = c.mu, c.k_t, c.dt, c.ke_tol, c.floor, c.local_damping
+    min_md_steps, max_md_steps = c.min_md_steps, c.max_md_steps
     N = pos.shape[0]
     steps, npairs, scale, phase = int(state.steps), int(state.count), state.scale, state.phase
     V_n, V_t, K, k_max, n_saved = state.V_n, state.V_t, state.K, state.K_max, state.saved
