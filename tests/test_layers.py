@@ -61,21 +61,21 @@ def test_there_is_no_import_circle():
 SURFACE_PARAMETERS = {"n", "mu", "eps"}
 
 
-@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name != "surfaces"
+@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in ("surfaces", "bumpy")
                                   and p.name not in ("kernels.py", "coulomb.py")], ids=name)
 def test_only_the_surface_modules_name_the_surface_parameters(path):
     """Outside surfaces/ (and the one dispatch in kernels.py; the Coulomb model's own
-    modules, coulomb.py and cli/coulomb.py, name its mu), code reaches a surface's
+    modules, coulomb.py and cli/coulomb.py, name its mu; so do the bumpy model's, bumpy/), code reaches a surface's
     parameters only through the Surface contract, never as surface.n, .mu or .eps."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Attribute) and node.attr in SURFACE_PARAMETERS:
             raise AssertionError(f"{path.name}:{node.lineno} reads .{node.attr}")
 
 
-MODEL_NAMES = {"triangle", "sine", "coulomb", "rough"}
+MODEL_NAMES = {"triangle", "sine", "coulomb", "rough", "bumpy"}
 
 
-@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name != "surfaces"
+@pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in ("surfaces", "bumpy")
                                   and p.name not in ("models.py", "coulomb.py")], ids=name)
 def test_only_the_registry_and_the_models_name_a_model(path):
     """Outside models.py and the models' own modules, code reaches a model through the

@@ -24,8 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Mapping, Protocol
 
-from . import coulomb
+from . import bumpy, coulomb
 from .analysis import analyse as rough_analyse
+from .bumpy import BumpyModel
 from .coulomb import CoulombModel
 from .minimisers import make_minimiser
 from .model import contacts as rough_contacts
@@ -114,9 +115,15 @@ COULOMB = Plug(engine=coulomb.engine,
                write_state=lambda model, f, config, dataset: coulomb.write_state(f, config,
                                                                                  dataset),
                read_state=lambda model, f, config: coulomb.read_state(f, config))
+BUMPY = Plug(engine=bumpy.engine,
+             contacts=lambda model, config: bumpy.contacts(config, model),
+             analyse=lambda model, config, t: bumpy.analyse(config, model, t),
+             write_state=lambda model, f, config, dataset: None,
+             read_state=lambda model, f, config: config)
 
 # the registry: every rough surface of surfaces.PROFILES, then the other models
-PLUGS: dict[type, Plug] = {**{cls: ROUGH for cls in PROFILES.values()}, CoulombModel: COULOMB}
+PLUGS: dict[type, Plug] = {**{cls: ROUGH for cls in PROFILES.values()}, CoulombModel: COULOMB,
+                           BumpyModel: BUMPY}
 MODELS: dict[str, type] = {cls.key: cls for cls in PLUGS}
 DEFAULT = TriangleSurface.key       # the paper's model, where none is named
 LEGACY = "rough"                    # 0.2.0's word for a rough surface (its profile named apart)
