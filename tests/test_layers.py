@@ -65,7 +65,8 @@ SURFACE_PARAMETERS = {"n", "mu", "eps"}
                                   and p.name not in ("kernels.py", "coulomb.py")], ids=name)
 def test_only_the_surface_modules_name_the_surface_parameters(path):
     """Outside surfaces/ (and the one dispatch in kernels.py; the Coulomb model's own
-    modules, coulomb.py and cli/coulomb.py, name its mu; so do the bumpy model's, bumpy/), code reaches a surface's
+    modules, coulomb.py and cli/coulomb.py, name its mu; so do the bumpy model's, bumpy/),
+    code reaches a surface's
     parameters only through the Surface contract, never as surface.n, .mu or .eps."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Attribute) and node.attr in SURFACE_PARAMETERS:

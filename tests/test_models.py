@@ -7,6 +7,7 @@ import pytest
 import roughjam as rj
 from roughjam import models
 from roughjam.cli import main
+from roughjam.bumpy import BumpyModel
 from roughjam.coulomb import CoulombModel
 from roughjam.export import write_gsd, write_xyz
 from roughjam.storage import load_packing, save_packing
@@ -14,7 +15,7 @@ from roughjam.storage import load_packing, save_packing
 from helpers import random_configuration
 
 EVERY = [rj.TriangleSurface(n=10, mu=1.0, eps=0.1), rj.SineSurface(n=10, mu=0.5),
-         CoulombModel(mu=0.5)]
+         CoulombModel(mu=0.5), BumpyModel(n=10, mu=1.0)]
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +34,9 @@ def test_the_registry_holds_every_model_under_its_file_name():
         assert models.from_attrs(m.to_attrs()) == m
         assert set(m.CAPABILITIES) <= set(models.CAPABILITY)
         assert m.RELAXATIONS
-    with pytest.raises(ValueError, match="model must be one of 'triangle', 'sine', 'coulomb'"):
-        models.model_class("bumpy")
+    with pytest.raises(ValueError, match="model must be one of 'triangle', 'sine', 'coulomb', "
+                                         "'bumpy'"):
+        models.model_class("lumpy")
 
 
 def test_a_missing_capability_is_one_line_naming_the_models_that_have_it():

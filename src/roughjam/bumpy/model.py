@@ -34,7 +34,7 @@ class BumpyModel:
     TITLE: ClassVar[str] = "bumpy"
     BASELINE: ClassVar[bool] = False
     RELAXATIONS: ClassVar[tuple] = ("fire",)
-    CAPABILITIES: ClassVar[frozenset] = frozenset()
+    CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory"})
     FIELDS: ClassVar[dict] = {"n": int, "mu": float, "r_b": float, "d_b": float}
     REQUIRED: ClassVar[tuple] = ("n",)
     HELP: ClassVar[dict] = {
