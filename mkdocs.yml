@@ -21,6 +21,7 @@ nav:
   - Drawing and export: drawing.md
   - Analysing with freud and OVITO: analysing.md
   - The Coulomb baseline: coulomb.md
+  - Bumpy disks: bumpy.md
   - Mechanics: mechanics.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md

@@ -3,8 +3,8 @@
     roughjam compile [--jobs J] [--force]
 
 The compiled loops are specialised per model (frictionless disks, the triangle and the sine
-profiles, the Coulomb model), per minimiser (FIRE, L-BFGS), per engine (serial, parallel)
-and per path (the compiled protocol, the Python steps of an observer).  Each variant
+profiles, the Coulomb model, bumpy disks), per minimiser (FIRE, L-BFGS), per engine (serial,
+parallel) and per path (the compiled protocol, the Python steps of an observer).  Each variant
 compiles on its first call and is cached beside the sources (``cache=True``), so a fresh
 installation pays the compilation once: in the first jam of each kind, or here, in ``J``
 processes at once (default: the cores).  Run it before a test suite or before starting
@@ -56,6 +56,7 @@ def compile_group(group: str) -> None:
         return
     if group != "serial":
         raise ValueError(f"group must be one of {', '.join(GROUPS)} (got {group!r})")
+    from .bumpy import BumpyModel
     from .coulomb import CoulombModel
     from .mechanics import moduli, modes
 
@@ -67,6 +68,7 @@ def compile_group(group: str) -> None:
         modes(p.config, surface)
     for mu in (0.0, 0.5):
         jam(CoulombModel(mu=mu), JamParams(N=16), 0)
+    jam(BumpyModel(n=10, mu=0.5), JamParams(N=16), 0)
 
 
 def stamp() -> Path:
