@@ -60,6 +60,19 @@ def test_the_plain_geometry_slope_is_that_of_its_sampled_outline(n, b, c):
     assert m.max_slope == geometry.slope_of(n, b, c) and m.max_f == pytest.approx(b + c - 1)
 
 
+@pytest.mark.parametrize("model", [BumpyModel(n=10, mu=1.0), BumpyModel(n=3, mu=0.5),
+                                   BumpyModel(n=6, mu=0.0, r_b=0.4, d_b=0.7)])
+def test_the_body_area_is_that_of_the_union_of_its_disks(model):
+    b, c = model.asperity
+    x = np.linspace(-1.5, 1.5, 3001)
+    X, Y = np.meshgrid(x, x)
+    inside = X**2 + Y**2 < 1.0
+    for a in geometry.asperity_angles(model.n):
+        inside |= (X - c * np.cos(a)) ** 2 + (Y - c * np.sin(a)) ** 2 < b * b
+    assert model.area == pytest.approx(inside.sum() * (x[1] - x[0]) ** 2, rel=2e-3)
+    assert BumpyModel(n=10, mu=0.0).area == math.pi
+
+
 def test_invalid_bumpy_models_are_refused_naming_the_parameter():
     with pytest.raises(ValueError, match="mu must be 0 with the plain geometry"):
         BumpyModel(n=10, mu=1.0, r_b=0.2, d_b=0.9)
@@ -203,6 +216,7 @@ def test_a_bumpy_jam_is_jammed_at_force_balance_and_counted(jammed):
     assert m.n_contacts >= m.n_body_contacts and m.max_contacts_per_pair >= 2
     assert m.excess == m.n_contacts - (3 * n_prime - 1)
     assert m.verdict == "isostatic" and m.excess == 0     # measured: 95 = 3 * 32 - 1
+    assert m.phi_bodies == pytest.approx(m.phi_J * p.surface.area / np.pi) > m.phi_J
     # every non-rattler keeps at least 4 contacts of disks with the others
     z = np.bincount(ct.i[kept], minlength=p.config.N) + np.bincount(ct.j[kept],
                                                                      minlength=p.config.N)

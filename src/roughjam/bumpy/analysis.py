@@ -40,6 +40,8 @@ class BumpyMeasurements(Measurements):
     max_contacts_per_pair -- the most contacts of one pair of bodies
     excess          -- N_c - (3 N' - 1) (on disks N_c - (2 N' - 1)): 0 isostatic,
                        < 0 hypostatic, > 0 hyperstatic
+    phi_bodies      -- the packing fraction of the bodies' real area (the union of their
+                       disks; phi_J is the cores')
     """
 
     n_body_contacts: int = 0
@@ -47,6 +49,7 @@ class BumpyMeasurements(Measurements):
     contacts_per_pair: float = 0.0
     max_contacts_per_pair: int = 0
     excess: int = 0
+    phi_bodies: float = 0.0
 
     @property
     def verdict(self) -> str:
@@ -88,5 +91,6 @@ def analyse(config: Configuration, model: BumpyModel, rattler_threshold: int = 2
         z_bodies=2.0 * len(per_pair) / n_prime if n_prime else 0.0,
         contacts_per_pair=n_c / len(per_pair) if len(per_pair) else 0.0,
         max_contacts_per_pair=int(per_pair.max()) if len(per_pair) else 0,
-        excess=n_c - (dof * n_prime - 1) if n_prime else 0)
+        excess=n_c - (dof * n_prime - 1) if n_prime else 0,
+        phi_bodies=config.phi * model.area / np.pi)
     return Analysis(m, rattler, ct, kept)

@@ -92,6 +92,18 @@ def outline(theta, n: int, b: float, c: float):
     return np.where(bump, r, 1.0), np.where(bump, r1, 0.0), np.where(bump, r2, 0.0)
 
 
+def area(n: int, b: float, c: float, samples: int = 20_001) -> float:
+    """The body's area in units of R^2, n times the integral of r^2 / 2 over one period
+    (Simpson's rule; pi for a disk)."""
+    if n == 0 or b == 0.0 or c + b <= 1.0:
+        return math.pi
+    alpha = math.pi / n
+    theta = np.linspace(-alpha, alpha, samples | 1)
+    y = 0.5 * outline(theta, n, b, c)[0] ** 2
+    h = theta[1] - theta[0]
+    return float(n * h / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum()))
+
+
 def asperity_angles(n: int) -> np.ndarray:
     """The asperities' angles in the body's frame, 2 pi k / n."""
     return 2.0 * np.pi * np.arange(n) / n if n else np.zeros(0)

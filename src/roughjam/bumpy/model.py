@@ -73,6 +73,11 @@ class BumpyModel:
         return geometry.matched(self.n, self.mu)
 
     @property
+    def area(self) -> float:
+        """A body's area (the union of its disks) in units of R^2 (pi for a disk)."""
+        return math.pi if self.smooth else geometry.area(self.n, *self.asperity)
+
+    @property
     def n_asperities(self) -> int:
         """Asperity disks per body: n, or 0 when the model is plain disks."""
         return 0 if self.smooth else self.n
