@@ -216,7 +216,8 @@ def test_a_bumpy_jam_is_jammed_at_force_balance_and_counted(jammed):
     assert m.n_contacts >= m.n_body_contacts and m.max_contacts_per_pair >= 2
     assert m.excess == m.n_contacts - (3 * n_prime - 1)
     assert m.verdict == "isostatic" and m.excess == 0     # measured: 95 = 3 * 32 - 1
-    assert m.phi_bodies == pytest.approx(m.phi_J * p.surface.area / np.pi) > m.phi_J
+    assert m.phi_bodies == pytest.approx(m.phi_J * p.surface.area / np.pi)
+    assert m.phi_bodies > m.phi_J
     # every non-rattler keeps at least 4 contacts of disks with the others
     z = np.bincount(ct.i[kept], minlength=p.config.N) + np.bincount(ct.j[kept],
                                                                      minlength=p.config.N)
