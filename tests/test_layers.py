@@ -59,21 +59,21 @@ def test_there_is_no_import_circle():
 
 
 SURFACE_PARAMETERS = {"n", "mu", "eps"}
-OWN_FOLDERS = ("surfaces", "coulomb")    # the surfaces' modules, the Coulomb model's modules
+OWN_FOLDERS = ("surfaces", "coulomb", "bumpy")    # the models' own modules
 
 
 @pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in OWN_FOLDERS
                                   and p.name != "kernels.py"], ids=name)
 def test_only_the_surface_modules_name_the_surface_parameters(path):
-    """Outside surfaces/ (and the one dispatch in kernels.py; the Coulomb model's own
-    modules, coulomb/, name its mu), code reaches a surface's parameters only through the
-    Surface contract, never as surface.n, .mu or .eps."""
+    """Outside surfaces/ (and the one dispatch in kernels.py; the Coulomb and bumpy models'
+    own modules, coulomb/ and bumpy/, name their mu), code reaches a surface's parameters
+    only through the Surface contract, never as surface.n, .mu or .eps."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Attribute) and node.attr in SURFACE_PARAMETERS:
             raise AssertionError(f"{path.name}:{node.lineno} reads .{node.attr}")
 
 
-MODEL_NAMES = {"triangle", "sine", "coulomb", "rough"}
+MODEL_NAMES = {"triangle", "sine", "coulomb", "rough", "bumpy"}
 
 
 @pytest.mark.parametrize("path", [p for p in MODULES if p.parent.name not in OWN_FOLDERS
