@@ -297,13 +297,23 @@ for minimiser in ("fire", "lbfgs"):
 def test_a_jam_is_the_same_compiled_afresh_or_loaded_from_the_cache(tmp_path):
     """Bit for bit: compiled code must not depend on what was compiled beside it (a
     reassociating reduction did, so a seed's packing changed once the cache was warm;
-    a fastmath L-BFGS loop compiled first changed FIRE's packings)."""
-    def run(cache, script):
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / cache))
+    a fastmath L-BFGS loop compiled first changed FIRE's packings).  Three ways to the
+    same code: compiled afresh with L-BFGS first (into a cache of its own), loaded from
+    that cache with FIRE first, and this process's, compiled FIRE first by the suite's
+    warm-up into the package's cache."""
+    import contextlib
+    import io
+
+    def run(script):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
         return subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
                               text=True, check=True, timeout=600).stdout.splitlines()
-    runs = [run("a", DETERMINISM) for _ in range(2)]
-    assert list((tmp_path / "a").rglob("*.nbi")), "the first run must fill the cache"
-    assert runs[0] == runs[1] and len(runs[0]) == 4
     lbfgs_first = DETERMINISM.replace('("fire", "lbfgs")', '("lbfgs", "fire")')
-    assert run("b", lbfgs_first) == runs[0][2:] + runs[0][:2]
+    afresh = run(lbfgs_first)
+    assert list((tmp_path / "cache").rglob("*.nbi")), "the first run must fill the cache"
+    cached = run(DETERMINISM)
+    assert cached == afresh[2:] + afresh[:2] and len(cached) == 4
+    here = io.StringIO()
+    with contextlib.redirect_stdout(here):
+        exec(DETERMINISM, {})
+    assert here.getvalue().splitlines() == cached
