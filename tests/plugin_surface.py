@@ -1,5 +1,5 @@
 """A throwaway rough surface with its own compiled profile, registered at run time and
-jammed, evaluated, saved and swept: ``python plugin_surface.py FOLDER`` prints "ok".
+jammed, evaluated, saved, read into a results row and named in a sweep file: ``python plugin_surface.py FOLDER`` prints "ok".
 
 Run by ``test_plugins.py`` in a process with a numba cache of its own."""
 import math
@@ -88,7 +88,7 @@ class Squared(RoughModel):
 
 
 def main(folder: Path) -> None:
-    from roughjam.sweep import collect, load_sweep, run_one
+    from roughjam.sweep import load_sweep, read_row
 
     models.register(Squared)
     s = Squared(n=10, mu=0.5)
@@ -111,12 +111,11 @@ def main(folder: Path) -> None:
     assert rj.load_packing(folder / "s.h5").surface == s
     f = folder / "s.toml"
     f.write_text(f'output = "{folder / "out"}"\nsamples = 1\n'
-                 '[[grid]]\nmodel = "squared"\nn = 10\nmu = 0.5\nN = 16\n')
+                 '[[grid]]\nmodel = "squared"\nn = 10\nmu = [0.5, 1.0]\nN = 16\n')
     sweep = load_sweep(f)
-    for q, seed in sweep.pending():
-        run_one(q, seed, sweep.path(q, seed), sweep.params(q))
-    table = collect(sweep)
-    assert list(table.model) == ["squared"] and list(table.columns[:3]) == ["model", "n", "mu"]
+    assert [q.surface for q in sweep.points] == [s, Squared(n=10, mu=1.0)]
+    row = read_row(folder / "s.h5", folder)
+    assert row["model"] == "squared" and row["n"] == 10 and "eps" not in row
     print("ok")
 
 

@@ -204,6 +204,7 @@ def jammed():
 def test_a_bumpy_jam_is_jammed_at_force_balance_and_counted(jammed):
     p = jammed
     assert p.jammed and p.summary()["model"] == "bumpy"
+    assert p.surface.max_f > 0.1 and p.warnings == ()     # no expansion around disks to warn of
     e = evaluate(p.config, p.surface)
     residual = np.sum(e.forces**2, axis=1) + (e.torques / p.config.radii) ** 2
     assert residual.max() < FireParams().tol

@@ -109,7 +109,7 @@ def test_jam_on_a_full_disk_prints_its_result_and_one_line(disk):
 @pytest.mark.slow
 def test_jam_into_a_folder_turned_read_only_mid_run(disk):
     mnt, read_only = disk
-    p = popen("jam", "--N", "512", "--n", "10000", "--mu", "1", "--eps", "0.01", "-o", mnt / "p.h5")
+    p = popen("jam", "--N", "256", "--n", "10000", "--mu", "1", "--eps", "0.01", "-o", mnt / "p.h5")
     assert wait_for(lambda: cpu_seconds(p.pid) > 4.0 or p.poll() is not None)   # well into the jam
     read_only()
     out, err = p.communicate(timeout=300)

@@ -47,6 +47,7 @@ class Tagged:
     RELAXATIONS: ClassVar[tuple] = ("fire",)
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export"})
     BASELINE: ClassVar[bool] = True
+    PERTURBATIVE: ClassVar[bool] = False
     CHECKS: ClassVar[dict] = {"tag": checks.integer(lo=0, hi=1000)}
     max_f, max_slope, smooth = 0.0, 0.0, True
 

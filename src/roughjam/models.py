@@ -9,6 +9,8 @@ A model is a frozen dataclass of its parameters that says what it is and what it
     FIELDS        -- its parameters and their types; REQUIRED those a sweep grid must list
     TITLE         -- its name in legends; BASELINE: drawn as a baseline (dashed) beside
                      the surface models' curves in the paper's figures
+    PERTURBATIVE  -- whether it is the paper's expansion around disks, valid for small
+                     max_f (the protocol warns beyond ``protocol.ROUGHNESS_LIMIT``)
     HELP          -- a few words per parameter, for the command line's help
     RELAXATIONS   -- the ``JamParams.minimiser`` values it accepts
     CAPABILITIES  -- what else it supports, of ``CAPABILITY``
@@ -45,6 +47,7 @@ class Model(Protocol):
     RELAXATIONS: ClassVar[tuple]
     CAPABILITIES: ClassVar[frozenset]
     BASELINE: ClassVar[bool]
+    PERTURBATIVE: ClassVar[bool]
 
     @property
     def max_f(self) -> float:

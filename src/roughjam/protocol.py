@@ -176,7 +176,8 @@ class Packing:
 
 
 def roughness_warnings(surface: Surface) -> tuple:
-    if surface.max_f > ROUGHNESS_LIMIT:
+    """The caveat of a perturbative model (``PERTURBATIVE``) beyond its range."""
+    if surface.PERTURBATIVE and surface.max_f > ROUGHNESS_LIMIT:
         return (f"roughness amplitude max f = {surface.max_f:.3g} exceeds {ROUGHNESS_LIMIT}: "
                 "the expansion around disks (mu/n << 1) is not reliable here",)
     return ()

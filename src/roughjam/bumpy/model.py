@@ -33,6 +33,7 @@ class BumpyModel:
     key: ClassVar[str] = "bumpy"
     TITLE: ClassVar[str] = "bumpy"
     BASELINE: ClassVar[bool] = False
+    PERTURBATIVE: ClassVar[bool] = False     # real asperities: no expansion around disks
     RELAXATIONS: ClassVar[tuple] = ("fire",)
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory"})
     FIELDS: ClassVar[dict] = {"n": int, "mu": float, "r_b": float, "d_b": float}

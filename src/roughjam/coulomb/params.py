@@ -43,6 +43,7 @@ class CoulombModel:
     key: ClassVar[str] = "coulomb"
     TITLE: ClassVar[str] = "Coulomb"
     BASELINE: ClassVar[bool] = True          # a contact law: dashed beside the rough curves
+    PERTURBATIVE: ClassVar[bool] = False
     RELAXATIONS: ClassVar[tuple] = ("fire",)    # the protocol's choice; it relaxes by damped MD
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory"})
     REQUIRED: ClassVar[tuple] = ("mu",)         # a sweep grid may leave the others at defaults

@@ -34,6 +34,7 @@ class RoughModel:
 
     RELAXATIONS: ClassVar[tuple] = ("fire", "lbfgs")
     BASELINE: ClassVar[bool] = False        # a surface model: the figures' own curves
+    PERTURBATIVE: ClassVar[bool] = True     # the one-contact expansion around disks
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
                                                    "pressure"})
 
