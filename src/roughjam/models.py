@@ -27,6 +27,7 @@ from typing import Any, Callable, ClassVar, Mapping, Protocol
 from . import coulomb
 from .analysis import analyse as rough_analyse
 from .coulomb import CoulombModel
+from .md import MdParams
 from .minimisers import make_minimiser
 from .model import contacts as rough_contacts
 from .surfaces import PROFILES, TriangleSurface
@@ -83,7 +84,9 @@ CAPABILITY = {"export": "export to GSD and XYZ", "trajectory": "trajectories (--
 class Plug:
     """The code that runs a model (each called with the model first):
 
-    engine(model, config, params, fire, lbfgs) -> (state, minimiser) for ``protocol.jam``
+    engine(model, config, params, fire, lbfgs) -> (state, minimiser) for ``protocol.jam``;
+        a model whose RELAXATIONS hold "md" takes ``md`` (``md.MdParams``) as a sixth
+        argument when ``params.minimiser`` is "md"
     contacts(model, config) -> its contacts (i, j, f_n, f_t, mobilised, ...)
     analyse(model, config, rattler_threshold) -> ``analysis.Analysis``
     write_state(model, f, config, dataset), read_state(model, f, config) -> Configuration:
@@ -98,9 +101,9 @@ class Plug:
     read_state: Callable
 
 
-def _system(model, config, params, fire, lbfgs):
+def _system(model, config, params, fire, lbfgs, md=MdParams()):
     """A rough surface's engine: ``params.minimiser`` on a System."""
-    return System(config, model, fire.skin), make_minimiser(params.minimiser, fire, lbfgs)
+    return System(config, model, fire.skin), make_minimiser(params.minimiser, fire, lbfgs, md)
 
 
 ROUGH = Plug(engine=_system,
@@ -142,9 +145,13 @@ def plug(model) -> Plug:
                         f"(got {type(model).__name__} {model!r})"[:300]) from None
 
 
-def engine(model, config, params, fire, lbfgs):
-    """(state, minimiser) of a jam of ``model`` (``Plug.engine``)."""
-    return plug(model).engine(model, config, params, fire, lbfgs)
+def engine(model, config, params, fire, lbfgs, md=None):
+    """(state, minimiser) of a jam of ``model`` (``Plug.engine``); ``md`` (``MdParams``,
+    default its defaults) goes to the engine only for ``params.minimiser`` "md"."""
+    code = plug(model).engine
+    if params.minimiser == "md":
+        return code(model, config, params, fire, lbfgs, MdParams() if md is None else md)
+    return code(model, config, params, fire, lbfgs)
 
 
 def contacts(model, config):

@@ -23,6 +23,7 @@ from .fire import Fire, FireParams
 from .protocol_loop import (DPHI_MIN, JAMMED, MAX_STEPS, NOT_CONVERGED, RUNNING, SMALL_BOX,
                             START, ProtocolState, compress)
 from .lbfgs import Lbfgs, LbfgsParams
+from .md import MdParams, md_stiffness
 from .minimisers import MINIMISERS
 from .model import Configuration
 from .result import Status
@@ -59,7 +60,9 @@ class JamParams:
             paper words it; the jammed packing is fully minimised either way.
         minimiser: "fire" (the paper's) or "lbfgs": L-BFGS, handing over to FIRE
             when it stalls (``lbfgs.Lbfgs``); the same tolerance and the
-            same verdicts, other trajectories.
+            same verdicts, other trajectories.  "md": damped molecular dynamics
+            (``md.DampedMd``, the Coulomb baseline's integrator and stopping rule, on
+            the kinetic energy; its parameters ``md.MdParams``), rough surfaces only.
     """
 
     N: int = 128
@@ -110,6 +113,8 @@ class Packing:
         analysis: the measurements (None for a failed jam).
         fire_steps: FIRE steps of all its minimisations.
         lbfgs_evaluations: L-BFGS force evaluations of all its minimisations.
+        md_steps: damped-MD steps of all its relaxations (minimiser "md", Coulomb model).
+        md: the damped MD's parameters (used only with minimiser "md").
         warnings: caveats (such as a roughness amplitude beyond the model's
             perturbative range).
     """
@@ -130,6 +135,7 @@ class Packing:
     flips: int = 0
     wall_time: float = 0.0
     warnings: tuple = field(default_factory=tuple)
+    md: MdParams = MdParams()
 
     @property
     def jammed(self) -> bool:
@@ -203,7 +209,7 @@ def available_memory() -> int | None:
     return None
 
 
-def check_kinds(surface, params, fire=FireParams(), lbfgs=LbfgsParams()) -> None:
+def check_kinds(surface, params, fire=FireParams(), lbfgs=LbfgsParams(), md=MdParams()) -> None:
     """A one-line TypeError naming the first argument of ``jam`` of the wrong kind: a
     surface that is no registered model (``models.MODELS``), parameters that are not the
     dataclass they belong to."""
@@ -212,10 +218,11 @@ def check_kinds(surface, params, fire=FireParams(), lbfgs=LbfgsParams()) -> None
     checks.kind("params", params, JamParams, "a JamParams")
     checks.kind("fire", fire, FireParams, "a FireParams")
     checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
+    checks.kind("md", md, MdParams, "an MdParams")
 
 
 def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams = FireParams(),
-              memory: bool = True) -> int:
+              memory: bool = True, md: MdParams = MdParams()) -> int:
     """Refuse, before any work, a jam that cannot run: ValueError naming the parameter
     (TypeError for an argument of the wrong kind, ``check_kinds``, or a seed that is no
     integer).
@@ -223,10 +230,12 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
     The seed must be an integer in [0, 2^63 - 1]; the random start's box must exceed twice
     the interaction range (2 R_max (1 + max f) + skin) for the minimum-image convention;
     the state must fit in the memory available (about ``BYTES_PER_PARTICLE`` per disk).
+    With minimiser "md", ``md``'s time step and damping must be within the integrator's
+    stability range for the smallest disk (``MdParams.check_size``).
     Returns the seed as an int.  ``memory`` False leaves out the memory check (a sweep
     makes it once, for its largest N).
     """
-    check_kinds(surface, params, fire)
+    check_kinds(surface, params, fire, md=md)
     if isinstance(seed, bool) or not isinstance(seed, Integral):
         checks.fail_kind("seed", f"an integer in [0, {MAX_SEED}]", seed)
     seed = checks.integer(lo=0, hi=MAX_SEED)("seed", seed)
@@ -235,6 +244,8 @@ def check_jam(surface: Surface, params: JamParams, seed: int, fire: FireParams =
         checks.fail("minimiser", f"{' or '.join(map(repr, allowed))} for this model",
                     params.minimiser)
     surface.check_size(params.radius_small)             # the model's own stability limits
+    if params.minimiser == "md":
+        md.check_size(params.radius_small, md_stiffness(surface, params.radius_small))
     rad = params.radii()
     L = math.sqrt(math.pi * float(np.sum(rad**2)) / params.phi_start)
     reach = 2.0 * (2.0 * params.radius_large * (1.0 + surface.max_f)
@@ -268,10 +279,10 @@ def stage(result) -> str:
 
 
 def engine(surface, config: Configuration, params: JamParams, fire: FireParams,
-           lbfgs: LbfgsParams):
+           lbfgs: LbfgsParams, md: MdParams = MdParams()):
     """(state, minimiser) of a jam: the model's (``models``): a System with
     ``params.minimiser`` for rough surfaces, the Coulomb model's damped MD."""
-    return models.engine(surface, config, params, fire, lbfgs)
+    return models.engine(surface, config, params, fire, lbfgs, md)
 
 
 def analyse_packing(config: Configuration, surface, rattler_threshold: int) -> Analysis:
@@ -285,12 +296,14 @@ Observer = Callable[[str, Configuration, dict], Any]
 
 def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         fire: FireParams = FireParams(), progress: Progress | None = None,
-        lbfgs: LbfgsParams = LbfgsParams(), observer: Observer | None = None) -> Packing:
+        lbfgs: LbfgsParams = LbfgsParams(), observer: Observer | None = None,
+        md: MdParams = MdParams()) -> Packing:
     """Run the protocol once; deterministic for a given seed.
 
     With FIRE or L-BFGS and no observer the steps run compiled
     (``protocol_loop.compress_loop``),
-    with the packing of the Python loop (``_python_step``) bit for bit.
+    with the packing of the Python loop (``_python_step``) bit for bit; damped MD
+    (minimiser "md") takes the Python steps, each relaxation compiled (``md.md_loop``).
 
     Args:
         surface: the surface model.
@@ -298,6 +311,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         fire: FIRE's parameters (with "lbfgs" too: the tolerance, the skin and the FIRE
             that L-BFGS hands over to).
         lbfgs: L-BFGS's parameters (used only with ``params.minimiser`` "lbfgs").
+        md: damped MD's parameters (``md.MdParams``; used only with minimiser "md").
         progress: called with a dict (phi, energy_per_particle, dphi, flips, steps,
             iterations) after every step, or after a batch of steps (tens of ms) when the
             steps run compiled; ``iterations`` counts the force evaluations since the last call.
@@ -307,9 +321,9 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
             status in info); info holds phi, energy_per_particle, step and flips.
     """
     checks.kind("lbfgs", lbfgs, LbfgsParams, "an LbfgsParams")
-    seed = check_jam(surface, params, seed, fire)
+    seed = check_jam(surface, params, seed, fire, md=md)
     t0 = time.perf_counter()
-    system, minimiser = engine(surface, random_start(params, seed), params, fire, lbfgs)
+    system, minimiser = engine(surface, random_start(params, seed), params, fire, lbfgs, md)
     res = minimiser.minimise(system, smooth_disks())
     work = [res.fire_steps, res.lbfgs_evaluations, res.md_steps]
     floor = params.v_low * params.N if params.stop_below_window else 0.0
@@ -334,7 +348,7 @@ def jam(surface: Surface, params: JamParams = JamParams(), seed: int = 0,
         return Packing(config, surface, params, seed, status, reason, analysis, fire, lbfgs,
                        work[0], work[1], work[2], int(ps.steps), int(ps.flips),
                        time.perf_counter() - t0,
-                       roughness_warnings(surface) + minimiser_warnings(surface, params))
+                       roughness_warnings(surface) + minimiser_warnings(surface, params), md)
 
     if not res.converged:
         return end("failed", f"relaxing the random start: {stage(res)} {res.message}")

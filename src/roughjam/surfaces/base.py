@@ -29,10 +29,10 @@ def check_amplitude(surface, parameter: str = "mu") -> None:
 
 
 class RoughModel:
-    """What a rough surface declares as an interaction model (``models``): relaxed by FIRE
-    or L-BFGS, drawn as the figures' own curves, with every capability."""
+    """What a rough surface declares as an interaction model (``models``): relaxed by FIRE,
+    L-BFGS or damped MD (``md``), drawn as the figures' own curves, with every capability."""
 
-    RELAXATIONS: ClassVar[tuple] = ("fire", "lbfgs")
+    RELAXATIONS: ClassVar[tuple] = ("fire", "lbfgs", "md")
     BASELINE: ClassVar[bool] = False        # a surface model: the figures' own curves
     CAPABILITIES: ClassVar[frozenset] = frozenset({"export", "trajectory", "mechanics",
                                                    "pressure"})
