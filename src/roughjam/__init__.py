@@ -17,6 +17,7 @@ _HOMES = {
     "analysis": ("Analysis", "Measurements", "analyse"),
     "fire": ("Fire", "FireParams"),
     "lbfgs": ("Lbfgs", "LbfgsParams"),
+    "md": ("DampedMd", "MdParams"),
     "minimisers": ("minimise",),
     "model": ("Configuration", "Contacts", "Evaluation", "contacts", "evaluate"),
     "protocol": ("JamParams", "Packing", "jam"),

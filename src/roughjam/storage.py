@@ -7,7 +7,8 @@ Layout (docs/file-format.md; float64 unless marked):
   parameters), max_f, seed, N, status, reason, warnings, roughjam_version,
   fire_steps, lbfgs_evaluations, steps, flips, wall_time, every JamParams field
   (N, dphi, minimiser, ...), every FireParams field as ``fire_<name>``, every
-  LbfgsParams field as ``lbfgs_<name>``, and every measurement (phi_J, z_J, n_m,
+  LbfgsParams field as ``lbfgs_<name>``, every MdParams field as ``md_<name>``, md_steps,
+  and every measurement (phi_J, z_J, n_m,
   n_rattlers, ...) of a jammed packing.
 
 Every dataset is chunked with HDF5's Fletcher32 checksum, and the root attribute
@@ -37,6 +38,7 @@ from .analysis import Measurements
 from .files import atomic_write
 from .fire import FireParams
 from .lbfgs import LbfgsParams
+from .md import MdParams
 from .model import Configuration
 from .protocol import JamParams, Packing, analyse_packing
 
@@ -119,6 +121,7 @@ def _write(f: h5py.File, p: Packing) -> None:
     a.update(p.params.to_dict())
     a.update({f"fire_{k.name}": getattr(p.fire, k.name) for k in fields(FireParams)})
     a.update({f"lbfgs_{k.name}": getattr(p.lbfgs, k.name) for k in fields(LbfgsParams)})
+    a.update({f"md_{k.name}": getattr(p.md, k.name) for k in fields(MdParams)})
     if p.analysis is None:
         return
     _dataset(f, "rattler", p.analysis.rattler)
@@ -153,7 +156,8 @@ def save_packing(path: str | os.PathLike, packing: Packing, overwrite: bool = Tr
 
 
 # Fields added after the first file format, with the value files without them were made with
-# (files from before L-BFGS have no lbfgs_* attributes: its defaults, unused by "fire"; files
+# (files from before L-BFGS have no lbfgs_* attributes: its defaults, unused by "fire"; nor
+# have files from before the rough models' damped MD md_* ones: its defaults, unused; files
 # from before the parallel engine were made by the serial one, parallel_from = 0).
 LEGACY = {"stop_below_window": False, "minimiser": "fire", "parallel_from": 0}
 
@@ -161,7 +165,7 @@ LEGACY = {"stop_below_window": False, "minimiser": "fire", "parallel_from": 0}
 def _attrs(a, cls, prefix=""):
     out = {}
     for k in fields(cls):
-        if prefix + k.name not in a and (k.name in LEGACY or cls is LbfgsParams):
+        if prefix + k.name not in a and (k.name in LEGACY or cls in (LbfgsParams, MdParams)):
             out[k.name] = LEGACY.get(k.name, k.default)
             continue
         v = a[prefix + k.name]
@@ -264,6 +268,7 @@ def _load(path) -> Packing:
         params = _attrs(a, JamParams)
         fire = _attrs(a, FireParams, "fire_")
         lbfgs = _attrs(a, LbfgsParams, "lbfgs_")
+        md = _attrs(a, MdParams, "md_")
         status, seed = str(a["status"]), int(a["seed"])
         extra = dict(reason=str(a["reason"]), steps=int(a["steps"]), flips=int(a["flips"]),
                      wall_time=float(a["wall_time"]),
@@ -272,7 +277,7 @@ def _load(path) -> Packing:
     analysis = (analyse_packing(config, surface, params.rattler_threshold)
                 if status == "jammed" else None)
     return Packing(config, surface, params, seed, status, analysis=analysis, fire=fire,
-                   lbfgs=lbfgs, **extra)
+                   lbfgs=lbfgs, md=md, **extra)
 
 
 def stored_params(path: str | os.PathLike) -> JamParams:
@@ -280,6 +285,13 @@ def stored_params(path: str | os.PathLike) -> JamParams:
     or if it fails its digest)."""
     with open_verified(path) as f:
         return _attrs(f.attrs, JamParams)
+
+
+def stored_md(path: str | os.PathLike) -> MdParams:
+    """The damped MD's parameters a packing file was made with (its defaults for files
+    without ``md_*`` attributes; PackingFileError if unreadable)."""
+    with open_verified(path) as f:
+        return _attrs(f.attrs, MdParams, "md_")
 
 
 def stored_measurements(path: str | os.PathLike) -> Measurements:

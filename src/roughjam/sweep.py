@@ -55,6 +55,7 @@ from . import checks
 from .analysis import measurement_error
 from .files import StorageError, atomic_write
 from .pressure import PressureParams, pressure_targets
+from .md import MdParams, md_stiffness
 from .protocol import JamParams, check_jam
 from .models import DEFAULT, LEGACY, MODELS, ModelError, require
 from .surfaces import PROFILES, Surface
@@ -66,7 +67,8 @@ WORKER_MEMORY = 300 * 2**20     # bytes a local worker process holds (Python, nu
 
 SIZE_KEYS = ("N", "radius_small", "radius_large")
 PROTOCOL_KEYS = {f.name for f in fields(JamParams)} - set(SIZE_KEYS)
-TOP_KEYS = {"output", "samples", "grid", "protocol", "pressure"}
+TOP_KEYS = {"output", "samples", "grid", "protocol", "pressure", "md"}
+MD_KEYS = {f.name for f in fields(MdParams)}
 SERIES_KEYS = {"p", *(f.name for f in fields(PressureParams))}
 # a row's columns: "model", the parameters of the models present (in the registry's
 # order of first appearance), the point's size and radii, then the jam's
@@ -166,8 +168,9 @@ class PressureSeries:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A validated sweep: its points, seeds, protocol overrides, output folder and the
-    optional pressure series of each packing."""
+    """A validated sweep: its points, seeds, protocol overrides, output folder, the
+    optional pressure series of each packing and the damped MD's parameters (the ``[md]``
+    table, for ``protocol.minimiser = "md"``)."""
 
     points: tuple
     samples: int
@@ -175,6 +178,7 @@ class Sweep:
     output: Path
     duplicates: int = 0
     pressure: PressureSeries | None = None
+    md: MdParams = MdParams()
 
     def params(self, p: Point) -> JamParams:
         return JamParams(N=p.N, radius_small=p.radius_small, radius_large=p.radius_large,
@@ -247,7 +251,7 @@ class Sweep:
         Raises SweepError if a finished jam of this sweep was made with other protocol
         parameters than this sweep's (its results would be mixed in).
         """
-        from .storage import PackingFileError, open_verified, stored_params
+        from .storage import PackingFileError, open_verified, stored_md, stored_params
 
         damaged = []
         names = {f.name for f in (self.output / "packings").glob("*.h5")}
@@ -274,6 +278,15 @@ class Sweep:
                            if f.name in PROTOCOL_KEYS else "")
                     raise SweepError(f"{path.relative_to(self.output)} was made with {f.name} = "
                                      f"{old!r}, this sweep has {new!r}: {fix}use a new output folder")
+            if wanted.minimiser == "md":
+                made = stored_md(path)
+                for f in fields(MdParams):
+                    old, new = getattr(made, f.name), getattr(self.md, f.name)
+                    if old != new:
+                        raise SweepError(f"{path.relative_to(self.output)} was made with "
+                                         f"md.{f.name} = {old!r}, this sweep has {new!r}: set "
+                                         f"md.{f.name} = {_toml(old)} to go on with this store, "
+                                         "or use a new output folder")
         return damaged
 
     def check_tables(self) -> None:
@@ -508,10 +521,12 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
         if names.setdefault(p.name, p) != p:
             raise SweepError(f"grid points {names[p.name]} and {p} would share the file "
                              f"name {p.name}")
+    md = _md(doc, protocol, points)
     largest = max(points, key=lambda p: p.N)
     try:
         check_jam(largest.surface, JamParams(N=largest.N, radius_small=largest.radius_small,
-                                             radius_large=largest.radius_large, **protocol), 0)
+                                             radius_large=largest.radius_large, **protocol), 0,
+                  md=md)
     except ValueError as e:
         raise SweepError(f"grid: {e}") from None
     if samples * len(points) > MAX_JOBS:
@@ -522,11 +537,34 @@ def load_sweep(path: str | os.PathLike, create: bool = True) -> Sweep:
         raise SweepError("output is required")
     folders = ("packings", "pressure") if pressure else ("packings",)
     output = _output(doc["output"], path.parent, folders) if create else Path(doc["output"])
-    return Sweep(tuple(points), samples, protocol, output, len(listed) - len(points), pressure)
+    return Sweep(tuple(points), samples, protocol, output, len(listed) - len(points), pressure,
+                 md)
+
+
+def _md(doc, protocol: dict, points) -> MdParams:
+    """The validated ``[md]`` table (``MdParams``; its defaults without one), checked against
+    the integrator's stability limits at every point; refused without
+    ``protocol.minimiser = "md"``."""
+    table = _table(doc, "md", MD_KEYS)
+    if table and protocol.get("minimiser") != "md":
+        raise SweepError(f"md.{sorted(table)[0]} applies to protocol.minimiser = \"md\" only "
+                         f"(got minimiser = {protocol.get('minimiser', 'fire')!r})")
+    try:
+        md = MdParams(**table)
+    except (ValueError, TypeError) as e:
+        raise SweepError(f"md.{e}") from None
+    if protocol.get("minimiser") == "md":
+        for p in points:
+            try:
+                md.check_size(p.radius_small, md_stiffness(p.surface, p.radius_small))
+            except ValueError as e:
+                raise SweepError(f"md.{e} (the point {p.name})") from None
+    return md
 
 
 def run_one(point: Point, seed: int, path: Path, params: JamParams,
-            series: PressureSeries | None = None, series_path: Path | None = None) -> str:
+            series: PressureSeries | None = None, series_path: Path | None = None,
+            md: MdParams = MdParams()) -> str:
     """Jam one (point, seed) into the file ``path``, unless it exists, then (with
     ``series``) write its pressure series to ``series_path``, unless it exists; runs on a
     Dask worker (its arguments are all a task carries) and returns the packing's status.
@@ -546,7 +584,7 @@ def run_one(point: Point, seed: int, path: Path, params: JamParams,
     try:
         packing = None
         if not path.exists():           # else finished by a worker that was lost since
-            packing = jam(point.surface, params, seed)
+            packing = jam(point.surface, params, seed, md=md)
             with contextlib.suppress(FileExistsError):
                 save_packing(path, packing, overwrite=False)
         if series and not series_path.exists():
@@ -975,7 +1013,7 @@ def execute(sweep: Sweep, scheduler: str | None = None, workers: int | None = No
                 for p, s in itertools.islice(jobs, max(0, width() - len(running))):
                     path = sweep.located(p, s) or sweep.path(p, s)
                     f = client.submit(run_one, p, s, path, sweep.params(p),
-                                      sweep.pressure, sweep.series_path(p, s, path),
+                                      sweep.pressure, sweep.series_path(p, s, path), sweep.md,
                                       pure=False, key=f"jam-{p.name}-seed{s}")
                     running.add(f)
                     done.add(f)

@@ -3,7 +3,7 @@
     roughjam compile [--jobs J] [--force]
 
 The compiled loops are specialised per model (frictionless disks, the triangle and the sine
-profiles, the Coulomb model), per minimiser (FIRE, L-BFGS), per engine (serial, parallel)
+profiles, the Coulomb model), per minimiser (FIRE, L-BFGS, damped MD), per engine (serial, parallel)
 and per path (the compiled protocol, the Python steps of an observer).  Each variant
 compiles on its first call and is cached beside the sources (``cache=True``), so a fresh
 installation pays the compilation once: in the first jam of each kind, or here, in ``J``
@@ -67,6 +67,9 @@ def compile_group(group: str) -> None:
         modes(p.config, surface)
     for mu in (0.0, 0.5):
         jam(CoulombModel(mu=mu), JamParams(N=16), 0)
+    from .md import MdParams
+    for surface in _surfaces():                     # damped MD (the jam's steps are Python's)
+        minimise(_random_start(16, 0.8), surface, minimiser="md", md=MdParams(max_md_steps=50))
 
 
 def stamp() -> Path:

@@ -6,6 +6,7 @@ import sys
 from dataclasses import MISSING, fields
 from pathlib import Path
 
+from ..md import MdParams, md_stiffness
 from ..models import DEFAULT, LEGACY, MODELS
 from ..surfaces import PROFILES
 from .usage import UsageError, emit
@@ -49,7 +50,12 @@ def add_parser(sub):
                    help="run every minimisation to the tolerance, as the paper words it "
                         "(default: an unjammed one stops once V/N < v_low)")
     p.add_argument("--minimiser", default="fire",
-                   help="fire (the paper's, default) or lbfgs (L-BFGS, finished by FIRE)")
+                   help="fire (the paper's, default), lbfgs (L-BFGS, finished by FIRE) or md "
+                        "(damped molecular dynamics, the Coulomb baseline's; rough models)")
+    for f in fields(MdParams):
+        p.add_argument(f"--md-{f.name.replace('_', '-')}", dest=f"md_{f.name}",
+                       type=type(f.default), default=None,
+                       help=f"with --minimiser md: {MdParams.HELP[f.name]} (default {f.default:g})")
     p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
@@ -115,6 +121,26 @@ def text_summary(s: dict) -> str:
     return "\n".join(lines)
 
 
+def md_from_args(args, surface) -> MdParams:
+    """The damped MD's parameters of the --md-* options (its defaults otherwise), checked
+    against the stability limits for ``surface`` and --radius-small with --minimiser md; a
+    bad value, or an --md-* option without --minimiser md, is a UsageError naming it."""
+    given = {f.name: getattr(args, f"md_{f.name}") for f in fields(MdParams)
+             if getattr(args, f"md_{f.name}") is not None}
+    if given and args.minimiser != "md":
+        name = next(iter(given)).replace("_", "-")
+        raise UsageError(f"--md-{name} applies to --minimiser md only (got --minimiser "
+                         f"{args.minimiser})")
+    try:
+        md = MdParams(**given)
+        if args.minimiser == "md" and "md" in surface.RELAXATIONS:    # else check_jam refuses
+            md.check_size(args.radius_small, md_stiffness(surface, args.radius_small))
+    except ValueError as e:
+        name, rest = str(e).split(" ", 1)
+        raise UsageError(f"--md-{name.replace('_', '-')} {rest}") from None
+    return md
+
+
 def run(args) -> int:
     from ..files import StorageError
     from ..fire import FireParams
@@ -132,13 +158,15 @@ def run(args) -> int:
                            rattler_threshold=args.rattler_threshold,
                            stop_below_window=not args.minimise_fully,
                            minimiser=args.minimiser)
-        check_jam(surface, params, args.seed)
+        md = md_from_args(args, surface)
+        check_jam(surface, params, args.seed, md=md)
     except ValueError as e:
         raise UsageError(str(e)) from None
     observer = trajectory_observer(args, surface)
     progress = JamProgress(params.phi_start)
     try:
-        packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer)
+        packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer,
+                      md=md)
     finally:
         progress.close()
         if observer is not None:
