@@ -50,7 +50,8 @@ def interrupted(args, signum, delay=0.3):
 @pytest.mark.slow
 @pytest.mark.parametrize("name, minimiser", [("triangle", "fire"), ("frictionless", "fire"),
                                              ("triangle", "lbfgs"), ("sine", "fire"),
-                                             ("triangle", "observed"), ("coulomb", "fire")])
+                                             ("triangle", "observed"), ("coulomb", "fire"),
+                                             ("triangle", "md")])
 def test_ctrl_c_in_a_compiled_loop_raises_keyboard_interrupt(name, minimiser):
     rc, out, err = interrupted([sys.executable, "-c", SCRIPT, name, minimiser], signal.SIGINT)
     assert rc == 7 and "KeyboardInterrupt" in out, (rc, out, err)

@@ -203,7 +203,7 @@ def test_cli_jams_with_md_and_records_it(tmp_path, capsys):
 
 
 def test_a_sweep_takes_an_md_table(tmp_path):
-    from roughjam.sweep import SweepError, load_sweep
+    from roughjam.sweep import SweepError, load_sweep, run_one
 
     def sweep(text):
         f = tmp_path / "s.toml"
@@ -211,8 +211,14 @@ def test_a_sweep_takes_an_md_table(tmp_path):
                      'eps = [0.1]\n' + text)
         return load_sweep(f)
 
-    s = sweep('[protocol]\nminimiser = "md"\n[md]\ndamping = 0.1\ndt = 0.05\n')
-    assert s.md == MdParams(damping=0.1, dt=0.05) and s.protocol["minimiser"] == "md"
+    s = sweep('[protocol]\nminimiser = "md"\n[md]\ndamping = 0.1\n')
+    assert s.md == MdParams(damping=0.1) and s.protocol["minimiser"] == "md"
+    p = s.points[0]
+    assert run_one(p, 0, s.path(p, 0), s.params(p), md=s.md) == "jammed"
+    assert stored_md(s.path(p, 0)) == s.md and s.check_store() == []
+    other = sweep('[protocol]\nminimiser = "md"\n[md]\ndamping = 0.2\n')
+    with pytest.raises(SweepError, match=r"made with md\.damping = 0\.1, this sweep has 0\.2"):
+        other.check_store()
     with pytest.raises(SweepError, match=r"^md\.damping applies to protocol\.minimiser"):
         sweep('[md]\ndamping = 0.1\n')
     with pytest.raises(SweepError, match=r"^md\.dt must be a finite number > 0"):
