@@ -17,7 +17,7 @@ from helpers import random_configuration, run_cli
 ROUGH = rj.TriangleSurface(n=10, mu=1.0, eps=0.1)
 
 
-def energy(system, md, surface):
+def energy(system, surface):
     """V + K of the system now (V from the pair kernels, K with m = pi R^2, I = m R^2 / 2)."""
     m = math.pi * system.radii ** 2
     v = system.vel
@@ -40,13 +40,13 @@ def energy_error(dt, T=40.0, chunks=20):
     started at rest), sampled every T / chunks."""
     system = compressed()
     md = DampedMd(MdParams(damping=0.0, damping_rot=0.0, dt=dt))
-    e0 = energy(system, md, ROUGH)
+    e0 = energy(system, ROUGH)
     steps = int(round(T / dt / chunks))
     worst = 0.0
     for _ in range(chunks):
         r = md.run(system, ROUGH, steps)
         assert r.md_steps == steps and r.status == rj.Status.MAX_ITER
-        worst = max(worst, abs(energy(system, md, ROUGH) - e0) / e0)
+        worst = max(worst, abs(energy(system, ROUGH) - e0) / e0)
     assert np.abs(system.vel[:, 2]).max() > 0.01     # the rotations take part
     return worst, e0
 
