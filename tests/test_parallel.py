@@ -161,9 +161,9 @@ def test_a_sweep_runs_each_jam_on_one_thread(tmp_path, monkeypatch):
 
     seen, threads = [], numba.get_num_threads()
 
-    def spy(surface, params, seed):
+    def spy(surface, params, seed, **kw):
         seen.append(numba.get_num_threads())
-        return jam(surface, params, seed)
+        return jam(surface, params, seed, **kw)
     monkeypatch.setattr(protocol, "jam", spy)
     point = Point(rj.smooth_disks(), 16, 0.5, 0.7)
     assert run_one(point, 0, tmp_path / "p.h5", JamParams(N=16)) == "jammed"
