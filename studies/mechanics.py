@@ -136,9 +136,13 @@ def dos(runs, figures: Path, plt):
     bins = np.geomspace(1e-3, 1e3, 49)
     for ax, ((name, N), rs) in zip(axes[0], runs.items()):
         for k in (0, 4, 8):
-            w = np.concatenate([np.sqrt(np.asarray(r["states"][k]["eigenvalues"])
-                                        [r["states"][k]["n_zero_modes"]:].clip(0))
-                                for r in rs if r["states"][k]["converged"]])
+            parts = [np.sqrt(np.asarray(r["states"][k]["eigenvalues"])
+                             [r["states"][k]["n_zero_modes"]:].clip(0))
+                     for r in rs if r["states"][k]["converged"]]
+            if not parts:               # no converged minimum at this pressure: no modes
+                ax.plot([], [], label=f"p = {PRESSURES[k]:.0e}: none converged")
+                continue
+            w = np.concatenate(parts)
             hist, edges = np.histogram(w, bins=bins)
             ax.plot(np.sqrt(edges[1:] * edges[:-1]), hist / (len(w) * np.diff(edges)),
                     drawstyle="steps-mid", label=f"p = {PRESSURES[k]:.0e}")
