@@ -59,11 +59,14 @@ def test_ctrl_c_in_a_compiled_loop_raises_keyboard_interrupt(name, minimiser):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_the_command_line_ends_a_jam_in_one_line(tmp_path, signum, code):
+@pytest.mark.parametrize("trajectory", [False, True], ids=["", "trajectory"])
+def test_the_command_line_ends_a_jam_in_one_line(tmp_path, signum, code, trajectory):
     out = tmp_path / "p.h5"
+    extra = ["--trajectory", str(tmp_path / "t.gsd"), "--every", "1"] if trajectory else []
     rc, stdout, err = interrupted([sys.executable, "-c", "import sys; print('go', flush=True); "
                                    "from roughjam.cli import main; sys.exit(main())",
-                                   "jam", "--N", "1024", "-o", str(out)], signum, delay=4.0)
+                                   "jam", "--N", "1024", "-o", str(out), *extra], signum,
+                                  delay=4.0)
     assert rc == code, (rc, err)
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert not list(tmp_path.iterdir())
