@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from dataclasses import MISSING, fields
 from pathlib import Path
 
 from ..models import DEFAULT, LEGACY, MODELS
 from ..surfaces import PROFILES
-from .usage import UsageError, emit
+from .usage import UsageError, add_verbosity, emit, examples
 from .export import add_trajectory_arguments, trajectory_observer
 from .paths import check_distinct, check_output
 from .progress import JamProgress
@@ -27,33 +28,62 @@ def _default(cls, name: str):
     return "required" if f.default is MISSING else f"{f.default:g}"
 
 
+MINIMISERS = ("fire", "lbfgs")      # for the help; protocol.JamParams checks the value
+PARALLEL_FROM = 2048    # --threads: the parallel engine from this N on (two threads: 1.26x)
+ALIASES = {"n": ("--asperities", "--n")}    # model parameters with a longer flag, kept short too
+
+DESCRIPTION = """\
+Jam one packing by the paper's protocol: N bidisperse disks from a random start at
+phi = 0.1, compressed in steps of dphi with a minimisation after each, the step halved and
+reversed at each flip between jammed and unjammed, until phi_J is bracketed.  Prints a
+summary (or --json); -o saves the packing as HDF5 for draw, export and pressure."""
+
+
 def add_parser(sub):
-    p = sub.add_parser("jam", help="jam one packing with the paper's protocol")
-    p.add_argument("--N", type=int, default=128, help="number of disks (default 128)")
-    p.add_argument("--model", default=None, metavar="MODEL",
-                   help=f"the interaction model: {', '.join(MODELS)} (default triangle, the "
-                        "paper's rough surface)")
+    p = sub.add_parser("jam", help="jam one packing with the paper's protocol",
+                       description=DESCRIPTION, epilog=examples(
+                           "roughjam jam --particles 128 --n 10000 --mu 1 --eps 0.1 -o p.h5",
+                           "roughjam jam --mu 0 --json                    # frictionless",
+                           "roughjam jam --model sine --asperities 100 --seed 3 -v",
+                           "roughjam jam --particles 4096 --mu 0 --threads 2 -o big.h5"))
+    p.add_argument("--particles", "--N", dest="N", type=int, default=128, metavar="N",
+                   help="number of disks, half small and half large (default 128)")
+    p.add_argument("--model", default=None, metavar="{" + ",".join(MODELS) + "}",
+                   help="the interaction model (default triangle, the paper's rough surface)")
     p.add_argument("--profile", default=None, choices=list(PROFILES),
                    help="the same choice as --model for the rough surfaces (older commands)")
     for name, (kind, classes) in model_fields().items():
         what = classes[0].HELP.get(name, "parameter")
         defaults = ", ".join(f"{c.key} {_default(c, name)}" for c in classes)
-        p.add_argument(f"--{name.replace('_', '-')}", dest=name, type=kind, default=None,
+        flags = ALIASES.get(name, (f"--{name.replace('_', '-')}",))
+        p.add_argument(*flags, dest=name, type=kind, default=None,
+                       metavar=name if name in ALIASES else None,
                        help=f"{'/'.join(c.key for c in classes)}: {what} (default: {defaults})")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--radius-small", type=float, default=0.5)
-    p.add_argument("--radius-large", type=float, default=0.7)
-    p.add_argument("--dphi", type=float, default=1e-4)
-    p.add_argument("--rattler-threshold", type=int, default=2)
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the random start (an integer >= 0; default 0)")
+    p.add_argument("--radius-small", type=float, default=0.5, metavar="R",
+                   help="radius of the small disks (default 0.5)")
+    p.add_argument("--radius-large", type=float, default=0.7, metavar="R",
+                   help="radius of the large disks (default 0.7)")
+    p.add_argument("--dphi", type=float, default=1e-4,
+                   help="first compression step of phi (default 1e-4)")
+    p.add_argument("--rattler-threshold", type=int, default=2, metavar="K",
+                   help="a disk with fewer contacts than K is a rattler (default 2)")
     p.add_argument("--minimise-fully", action="store_true",
                    help="run every minimisation to the tolerance, as the paper words it "
                         "(default: an unjammed one stops once V/N < v_low)")
-    p.add_argument("--minimiser", default="fire",
+    p.add_argument("--minimiser", default="fire", metavar="{" + ",".join(MINIMISERS) + "}",
                    help="fire (the paper's, default) or lbfgs (L-BFGS, finished by FIRE)")
-    p.add_argument("-o", "--output", type=Path, help="HDF5 file to write the packing to")
+    p.add_argument("--threads", type=int, default=None, metavar="T",
+                   help="numba threads; T >= 2 runs FIRE's parallel engine from N = 2048 on "
+                        "(it pays for large N on idle cores: docs/performance.md; default: "
+                        "the serial engine)")
+    p.add_argument("-o", "--output", type=Path, metavar="FILE.h5",
+                   help="HDF5 file to write the packing to (default: none, nothing is saved)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     add_trajectory_arguments(p)
+    add_verbosity(p)
     return p
 
 
@@ -91,7 +121,8 @@ def shown_parameters(surface) -> dict:
     return {k: v for k, v in attrs.items() if k in keep}
 
 
-def text_summary(s: dict) -> str:
+def text_summary(s: dict, quiet: bool = False) -> str:
+    """The summary as text; ``quiet`` (-q): the result and its warnings only."""
     surface = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
                        for k, v in s["surface"].items())
     lines = [f"roughjam jam: N={s['N']} {surface} seed={s['seed']}: {s['status']}"]
@@ -108,11 +139,34 @@ def text_summary(s: dict) -> str:
         work = f"{s['lbfgs_evaluations']} L-BFGS evaluations, " + work
     if s.get("md_steps"):
         work = f"{s['md_steps']} damped-MD steps"
-    lines.append(f"  {s['steps']} steps, {s['flips']} flips, {work}, {s['wall_time']:.2f} s")
+    if not quiet:
+        lines.append(f"  {s['steps']} steps, {s['flips']} flips, {work}, {s['wall_time']:.2f} s")
+        if s.get("threads"):
+            lines.append(f"  threads: {s['threads']} ({s['engine']})")
     lines += [f"  warning: {w}" for w in s["warnings"]]
-    if s.get("file"):
-        lines.append(f"  output: {s['file']}")
+    if quiet:
+        return "\n".join(lines)
+    if s.get("trajectory"):
+        lines.append(f"  trajectory: {s['trajectory']} ({s['frames']} frames)")
+    lines.append(f"  output: {s['file']}" if s.get("file")
+                 else "  output: none (pass -o FILE.h5 to save the packing)")
     return "\n".join(lines)
+
+
+def thread_count(threads: int | None) -> int | None:
+    """--threads, checked against the cores this process may use (and numba's limit)."""
+    if threads is None:
+        return None
+    import os
+
+    import numba
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    most = max(1, min(cores or 1, numba.config.NUMBA_NUM_THREADS))
+    if not 1 <= threads <= most:
+        raise UsageError(f"--threads must be an integer in [1, {most}], the cores this "
+                         f"process may use (got {threads})")
+    return threads
 
 
 def run(args) -> int:
@@ -125,6 +179,7 @@ def run(args) -> int:
     check_distinct(output=args.output, trajectory=args.trajectory)
     if args.output is not None and args.output.exists() and not args.overwrite:
         raise UsageError(f"--output {args.output} exists; pass --overwrite to replace it")
+    threads = thread_count(args.threads)
     try:
         surface = surface_from_args(args)
         params = JamParams(N=args.N, radius_small=args.radius_small,
@@ -136,9 +191,11 @@ def run(args) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     observer = trajectory_observer(args, surface)
-    progress = JamProgress(params.phi_start)
+    progress = JamProgress(params.phi_start, args.verbosity)
+    fire = FireParams(parallel_from=PARALLEL_FROM if threads and threads > 1 else 0)
     try:
-        packing = jam(surface, params, args.seed, FireParams(), progress, observer=observer)
+        with numba_threads(threads):
+            packing = jam(surface, params, args.seed, fire, progress, observer=observer)
     finally:
         progress.close()
         if observer is not None:
@@ -146,9 +203,16 @@ def run(args) -> int:
     summary = packing.summary()
     if args.output is not None:
         summary["file"] = str(args.output)
-    shown = dict(summary, surface=shown_parameters(surface))
-    emit(json.dumps(summary) if args.json else text_summary(shown))
     failed = observer is not None and observer.error is not None
+    if observer is not None and not failed:
+        summary.update(trajectory=str(args.trajectory), frames=observer.frames)
+    if threads:
+        summary.update(threads=threads, engine="parallel engine" if 1 < threads and
+                       fire.parallel_from <= params.N else
+                       f"serial engine: the parallel one runs from N = {PARALLEL_FROM}"
+                       if threads > 1 else "serial engine")
+    shown = dict(summary, surface=shown_parameters(surface))
+    emit(json.dumps(summary) if args.json else text_summary(shown, args.verbosity < 0))
     if failed:
         print(f"roughjam: error: {observer.error}", file=sys.stderr)
     if args.output is not None:         # after the summary: a failed write loses no result
@@ -158,3 +222,19 @@ def run(args) -> int:
             print(f"roughjam: error: {e}", file=sys.stderr)
             return 1
     return 0 if packing.jammed and not failed else 1
+
+
+@contextmanager
+def numba_threads(threads: int | None):
+    """numba's thread count set to ``threads`` (unchanged for None) for the block."""
+    if threads is None:
+        yield
+        return
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)

@@ -9,7 +9,12 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser that raises UsageError instead of printing usage and exiting."""
+    """An ArgumentParser that raises UsageError instead of printing usage and exiting; its
+    description and epilog (the examples) are printed as written."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         raise UsageError(message)
@@ -23,3 +28,18 @@ def emit(text: str) -> None:
     except BrokenPipeError:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
+
+
+def examples(*lines: str) -> str:
+    """An epilog of example commands, one a line: ``command  # what it does``."""
+    return "examples:\n" + "\n".join(f"  {line}" for line in lines)
+
+
+def add_verbosity(p) -> None:
+    """-q/--quiet and -v/--verbose (dest ``verbosity``: -1, 0 or 1)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=-1,
+                       default=0, help="print only the result (or the JSON), no progress")
+    group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=1,
+                       help="show the progress even when standard error is not a terminal, "
+                            "a line per step of the work")
