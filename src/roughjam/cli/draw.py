@@ -1,4 +1,5 @@
-"""``roughjam draw PACKING.h5 -o FILE.png|pdf|svg``: a picture of one packing."""
+"""``roughjam draw PACKING.h5 [-o FILE.png|pdf|svg]``: a picture of one packing (by default
+PACKING.png beside the packing file)."""
 from __future__ import annotations
 
 import argparse
@@ -7,7 +8,7 @@ from pathlib import Path
 
 from ..files import StorageError
 from .paths import check_input, check_output
-from .usage import UsageError
+from .usage import UsageError, examples
 
 PICTURE_FORMATS = ("png", "pdf", "svg")
 
@@ -55,9 +56,17 @@ def region(text: str):
 
 
 def add_parser(sub):
-    p = sub.add_parser("draw", help="draw a packing: particles, outlines, contact forces")
-    p.add_argument("packing", type=Path, metavar="PACKING.h5")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.png|pdf|svg")
+    p = sub.add_parser("draw", help="draw a packing: particles, outlines, contact forces",
+                       description="Draw one packing file (roughjam jam -o): the particles "
+                                   "with their outlines,\nthe contact forces as lines of width "
+                                   "proportional to f_n, mobilised contacts in red.",
+                       epilog=examples("roughjam draw p.h5                 # writes p.png",
+                                       "roughjam draw p.h5 -o p.pdf --no-forces",
+                                       "roughjam draw p.h5 -o zoom.png --region 3,8,3,8 --dpi 300"))
+    p.add_argument("packing", type=Path, metavar="PACKING.h5",
+                   help="HDF5 packing file (roughjam jam -o)")
+    p.add_argument("-o", "--output", type=Path, metavar="FILE.png|pdf|svg",
+                   help="the picture; its extension picks the format (default: PACKING.png)")
     p.add_argument("--no-forces", action="store_true", help="leave out the force network")
     p.add_argument("--no-outlines", action="store_true",
                    help="leave out the particles (outlines, angle ticks, images)")
@@ -71,6 +80,8 @@ def add_parser(sub):
 def run(args) -> int:
     from ..draw import draw_packing, save_drawing
 
+    if args.output is None:
+        args.output = args.packing.with_suffix(".png")
     check_target(args.output, PICTURE_FORMATS, args.overwrite)
     if not 10 <= args.dpi <= 2400:
         raise UsageError(f"--dpi must be an integer in [10, 2400] (got {args.dpi})")

@@ -1,10 +1,11 @@
 """``roughjam export`` (packings to GSD or extended XYZ) and ``roughjam jam --trajectory``.
 
-    roughjam export PACKING.h5 -o FILE.gsd|FILE.xyz
+    roughjam export PACKING.h5 [-o FILE.gsd|FILE.xyz]     (default: PACKING.gsd)
     roughjam export SWEEP_FOLDER -o OUT_FOLDER [--format gsd|xyz]
 
 A sweep folder is one holding packings/*.h5; each packing becomes OUT_FOLDER/<name>.gsd
-(or .xyz).  Nothing is written when any target exists, unless --overwrite.
+(or .xyz); OUT_FOLDER must not have a file extension.  Nothing is written when any target
+exists, unless --overwrite.
 """
 from __future__ import annotations
 
@@ -13,15 +14,27 @@ from pathlib import Path
 
 from ..export import FORMATS
 from .draw import check_target, read_packing
-from .usage import UsageError
+from .usage import UsageError, examples
 
 
 def add_parser(sub):
-    p = sub.add_parser("export", help="write packings as GSD (HOOMD, OVITO) or extended XYZ (ASE)")
-    p.add_argument("source", type=Path, metavar="PACKING.h5|SWEEP_FOLDER")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.gsd|FILE.xyz|FOLDER")
-    p.add_argument("--format", choices=FORMATS, default="gsd",
-                   help="file format for a sweep folder (default gsd)")
+    p = sub.add_parser("export", help="write packings as GSD (HOOMD, OVITO) or extended XYZ (ASE)",
+                       description="Write a packing file, or every packing of a sweep folder "
+                                   "(packings/*.h5),\nas GSD (HOOMD, OVITO, freud) or extended "
+                                   "XYZ (ASE, OVITO).  Nothing is written when\na target exists, "
+                                   "unless --overwrite.",
+                       epilog=examples("roughjam export p.h5                  # writes p.gsd",
+                                       "roughjam export p.h5 -o p.xyz",
+                                       "roughjam export results -o results-xyz --format xyz"))
+    p.add_argument("source", type=Path, metavar="PACKING.h5|SWEEP_FOLDER",
+                   help="a packing file (roughjam jam -o) or a sweep's output folder")
+    p.add_argument("-o", "--output", type=Path, metavar="FILE.gsd|FILE.xyz|FOLDER",
+                   help="for a packing: the file, its extension picks the format (default: "
+                        "PACKING.gsd, or .xyz with --format xyz); for a sweep folder: a "
+                        "folder without extension (required)")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="file format for a sweep folder, or of the default output file "
+                        "(default gsd)")
     p.add_argument("--overwrite", action="store_true", help="replace existing files")
     return p
 
@@ -33,6 +46,9 @@ def sweep_targets(source: Path, out: Path, fmt: str, overwrite: bool) -> list[tu
         raise UsageError(f"{source} is a folder without packings/*.h5 (not a sweep folder)")
     if out.exists() and not out.is_dir():
         raise UsageError(f"--output must be a folder for a sweep folder ({out} is a file)")
+    if not out.exists() and out.suffix:
+        raise UsageError(f"--output must be a folder for a sweep folder, named without a "
+                         f"file extension (got {out.name!r})")
     if not out.parent.is_dir():
         raise UsageError(f"--output must be in an existing folder ({out.parent})")
     pairs = [(f, out / f"{f.stem}.{fmt}") for f in files]
@@ -67,15 +83,19 @@ def run(args) -> int:
     from ..export import export
     from ..files import StorageError
 
-    source, out = args.source, args.output
+    source, out, fmt = args.source, args.output, args.format or "gsd"
     if source.is_dir():
-        pairs = sweep_targets(source, out, args.format, args.overwrite)
-        needs(args.format)
+        if out is None:
+            raise UsageError(f"{source} is a folder: pass -o OUT_FOLDER for its packings")
+        pairs = sweep_targets(source, out, fmt, args.overwrite)
+        needs(fmt)
         for f, _ in pairs:              # every file readable before any is written
             exportable(read_packing(f), f)
     else:
         if not source.exists():
             raise UsageError(f"packing file {source} does not exist")
+        if out is None:
+            out = source.with_suffix(f".{fmt}")
         needs(check_target(out, FORMATS, args.overwrite))
         exportable(read_packing(source), source)
         pairs = [(source, out)]
