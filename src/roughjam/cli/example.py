@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from importlib.resources import files
 
-from .usage import UsageError, emit
+from .usage import UsageError, emit, examples
 
 
 def example_files() -> dict:
@@ -39,7 +39,12 @@ def summary(text: str) -> str:
 
 
 def add_parser(sub):
-    p = sub.add_parser("example", help="list the example sweep files, or print one")
+    p = sub.add_parser("example", help="list the example sweep files, or print one",
+                       description="List the example sweep files shipped with roughjam (name "
+                                   "and first comment line),\nor print one to standard output.",
+                       epilog=examples("roughjam example                 # the list",
+                                       "roughjam example quick > quick.toml",
+                                       "roughjam sweep quick.toml"))
     p.add_argument("name", nargs="?", metavar="NAME",
                    help="the example to print (roughjam example NAME > NAME.toml)")
     return p

@@ -5,11 +5,17 @@ import sys
 from pathlib import Path
 
 from .paths import check_input
-from .usage import UsageError
+from .usage import UsageError, examples
 
 
 def add_parser(sub):
-    p = sub.add_parser("figures", help="draw the paper's Figs. 2-6 from a results folder")
+    p = sub.add_parser("figures", help="draw the paper's Figs. 2-6 from a results folder",
+                       description="Draw the paper's Figs. 2-6 (phi_J, z_J, n_m against mu "
+                                   "and n, ...) and example packings\nfrom the results.csv "
+                                   "and packing files of one or several sweep folders.",
+                       epilog=examples("roughjam figures results          # results/figures/",
+                                       "roughjam figures results -o figs --overwrite",
+                                       "roughjam figures paper coulomb -o figs   # drawn together"))
     p.add_argument("results", type=Path, metavar="RESULTS_FOLDER", nargs="+",
                    help="folder with results.csv and the packing files; several folders "
                         "(a paper sweep, the Coulomb grid, ...) are drawn together")

@@ -83,7 +83,10 @@ def add_parser(sub):
     p.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     add_trajectory_arguments(p)
-    add_verbosity(p)
+    add_verbosity(p, quiet="print only the result (or the JSON): no progress, no work, "
+                           "trajectory or output lines",
+                  verbose="a progress line for every protocol report (a step, or a batch of "
+                          "compiled steps), even when standard error is not a terminal")
     return p
 
 

@@ -1,4 +1,5 @@
-"""``roughjam pressure PACKING.h5 --p LO:HI:K -o DIR``: a jammed packing at controlled pressure.
+"""``roughjam pressure PACKING.h5 LO:HI:K -o DIR``: a jammed packing at controlled pressure
+(``--p LO:HI:K`` of older commands still works).
 
 Writes DIR/pressure.json (one record per target: phi, p, z, n_m, B, G, the lowest modes) and
 DIR/p<k>.h5, the packing at each target.  A state that is not a converged minimum has no
@@ -17,18 +18,42 @@ import numpy as np
 
 from ..files import StorageError, atomic_write
 from .paths import check_input
-from .usage import UsageError
+from .usage import UsageError, add_verbosity, examples
 
 
 def add_parser(sub):
-    p = sub.add_parser("pressure", help="compress a jammed packing to target pressures")
-    p.add_argument("packing", type=Path, help="HDF5 packing file (roughjam jam -o)")
-    p.add_argument("--p", required=True, metavar="LO:HI:K",
-                   help="K log-spaced target pressures from LO to HI (or one value)")
-    p.add_argument("--rtol", type=float, default=2e-3, help="relative tolerance of p")
-    p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    p = sub.add_parser("pressure", help="compress a jammed packing to target pressures",
+                       description="Compress a jammed packing to each target pressure in "
+                                   "turn and measure it there\n(phi, z, n_m, the moduli B and "
+                                   "G, the lowest modes): OUT/pressure.json and the packing\n"
+                                   "at each target as OUT/p<k>.h5.",
+                       epilog=examples("roughjam pressure p.h5 1e-4:1e-2:5 -o p-series",
+                                       "roughjam pressure p.h5 1e-3 -o p-1e-3       # one target",
+                                       "roughjam pressure p.h5 --p 1e-4:1e-2:5 -o p-series  "
+                                       "# the older form"))
+    p.add_argument("packing", type=Path, metavar="PACKING.h5",
+                   help="HDF5 packing file of a jammed packing (roughjam jam -o)")
+    p.add_argument("pressures", nargs="?", default=None, metavar="PRESSURES",
+                   help="LO:HI:K, K log-spaced target pressures from LO to HI, or one value")
+    p.add_argument("--p", default=None, metavar="LO:HI:K",
+                   help="the same as PRESSURES (older commands)")
+    p.add_argument("--rtol", type=float, default=2e-3,
+                   help="relative tolerance of p (default 2e-3)")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT",
+                   help="output folder (made if missing)")
     p.add_argument("--overwrite", action="store_true", help="replace existing results")
+    add_verbosity(p, quiet="no line per target: only the summary file's name (and errors)")
     return p
+
+
+def pressures_text(args) -> str:
+    """PRESSURES or --p: one of them, or both the same."""
+    if args.pressures is None and args.p is None:
+        raise UsageError("the target pressures are required: PRESSURES (LO:HI:K or one "
+                         "value) after the packing")
+    if None not in (args.pressures, args.p) and args.pressures != args.p:
+        raise UsageError(f"PRESSURES {args.pressures} and --p {args.p} differ; give one")
+    return args.pressures if args.pressures is not None else args.p
 
 
 def parse_pressures(text: str) -> np.ndarray:
@@ -67,7 +92,7 @@ def run(args) -> int:
     from ..pressure import PressureParams, Unjammed, as_packing, compress
     from ..storage import save_packing
 
-    pressures = parse_pressures(args.p)
+    pressures = parse_pressures(pressures_text(args))
     try:
         params = PressureParams(rtol=args.rtol)
     except ValueError as e:
@@ -104,7 +129,8 @@ def run(args) -> int:
             line += f"B = {r['B']:.4g}  G = {r['G']:.4g}"
             if r["unstable"]:
                 line += f"  UNSTABLE ({', '.join(r['unstable'].split())} < 0)"
-        print(line, flush=True)
+        if args.verbosity >= 0:
+            print(line, flush=True)
 
     status = 0
     try:

@@ -4,20 +4,32 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .usage import UsageError
+from .usage import UsageError, add_verbosity, examples
 from .progress import SweepBar
 
 
 def add_parser(sub):
-    p = sub.add_parser("sweep", help="run a TOML sweep file on Dask (resumable)")
-    p.add_argument("file", type=Path, help="sweep file (TOML)")
+    p = sub.add_parser("sweep", help="run a TOML sweep file on Dask (resumable)",
+                       description="Run every (point, seed) of a TOML sweep file on Dask, one "
+                                   "jam per worker, each on one thread;\nthe packings and "
+                                   "results.csv go to the file's output folder.  Run the same "
+                                   "command\nagain to continue a sweep that stopped: finished "
+                                   "jams are skipped.",
+                       epilog=examples("roughjam example quick > quick.toml && roughjam sweep "
+                                       "quick.toml",
+                                       "roughjam sweep paper.toml --workers 8",
+                                       "roughjam sweep paper.toml --scheduler tcp://host:8786 -q"))
+    p.add_argument("file", type=Path, metavar="FILE.toml", help="sweep file (TOML; "
+                                                                "see roughjam example)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
                                        "cluster with one worker process per core)")
     p.add_argument("--workers", type=int, help="worker processes of the local cluster (at most "
                                                "4 per core, and what the memory holds at "
-                                               "about 300 MiB each)")
+                                               "about 300 MiB each; default: one per core)")
     p.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to wait for --scheduler (default 10)")
+    add_verbosity(p, quiet="no progress bar: only the final count (and errors)",
+                  verbose="the progress bar even when standard error is not a terminal")
     return p
 
 
@@ -36,11 +48,12 @@ def run(args) -> int:
         sweep = load_sweep(args.file)
     except SweepError as e:
         raise UsageError(f"{args.file}: {e}") from None
-    if sweep.duplicates:
+    if sweep.duplicates and args.verbosity >= 0:
         print(f"roughjam sweep: {sweep.duplicates} repeated grid point(s) merged: each point "
               "is run and counted once", file=sys.stderr)
     try:
-        counts = execute(sweep, args.scheduler, args.workers, SweepBar(), args.connect_timeout)
+        counts = execute(sweep, args.scheduler, args.workers, SweepBar(args.verbosity),
+                         args.connect_timeout)
     except SweepError as e:
         raise UsageError(f"{args.file}: {e}") from None
     except (SweepStopped, StorageError) as e:

@@ -35,11 +35,12 @@ def examples(*lines: str) -> str:
     return "examples:\n" + "\n".join(f"  {line}" for line in lines)
 
 
-def add_verbosity(p) -> None:
-    """-q/--quiet and -v/--verbose (dest ``verbosity``: -1, 0 or 1)."""
+def add_verbosity(p, quiet: str, verbose: str | None = None) -> None:
+    """-q/--quiet and, with a ``verbose`` help text, -v/--verbose (dest ``verbosity``:
+    -1, 0 or 1)."""
     group = p.add_mutually_exclusive_group()
     group.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=-1,
-                       default=0, help="print only the result (or the JSON), no progress")
-    group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=1,
-                       help="show the progress even when standard error is not a terminal, "
-                            "a line per step of the work")
+                       default=0, help=quiet)
+    if verbose is not None:
+        group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=1,
+                           help=verbose)
