@@ -21,7 +21,8 @@ def test_every_subcommand_has_a_description_examples_and_help_for_every_option(c
     assert len([line for line in p.epilog.splitlines() if "roughjam " in line]) >= 2
     for a in p._actions:
         assert a.help, (command, a.dest)
-        shown = a.default not in (None, False, argparse.SUPPRESS) and a.dest != "verbosity"
+        shown = not any(a.default is v for v in (None, False, argparse.SUPPRESS)) \
+            and a.dest != "verbosity"
         assert not shown or "default" in a.help, (command, a.dest)
 
 
@@ -126,9 +127,13 @@ def test_threads_turn_the_parallel_engine_on_and_restore_numba_threads(tmp_path)
 
     before = numba.get_num_threads()
     most = min(2, numba.config.NUMBA_NUM_THREADS)
-    r = run_cli("jam", "--N", 16, "--mu", 0, "--threads", most, "-o", tmp_path / "p.h5")
+    numba.set_num_threads(1)
+    try:
+        r = run_cli("jam", "--N", 16, "--mu", 0, "--threads", most, "-o", tmp_path / "p.h5")
+        assert numba.get_num_threads() == 1
+    finally:
+        numba.set_num_threads(before)
     assert r.returncode == 0 and f"  threads: {most} (" in r.stdout
-    assert numba.get_num_threads() == before
     expected = PARALLEL_FROM if most > 1 else 0
     assert load_packing(tmp_path / "p.h5").fire.parallel_from == expected
     assert run_cli("jam", "--N", 16, "--mu", 0, "-o", tmp_path / "q.h5").returncode == 0
