@@ -33,6 +33,7 @@ SURFACES = {"frictionless": dict(n=2, mu=0.0, eps=0.25),
 LABELS = {"frictionless": "frictionless", "mu0.1": r"$n=10^4, \epsilon=0.01, \mu=0.1$",
           "mu1": r"$n=10^4, \epsilon=0.01, \mu=1$"}
 PRESSURES = np.geomspace(1e-6, 1e-2, 9)
+BOTTOM = {"z": 3e-3, "B": 0.1, "G": 1e-4}     # where a median <= 0 is marked, per panel
 
 
 def run_one(name, seed, N, out: Path):
@@ -98,9 +99,16 @@ def plot(folders, figures: Path):
         dz = (table(rs, "z") - np.array([r["z_J"] for r in rs])[:, None])
         B, G = table(rs, "B"), table(rs, "G")
         lab = f"{LABELS[name]}, N = {N} ({len(rs)} seeds)"
-        for ax, y in zip(axes, (dz, B, G)):
-            ax.errorbar(p, np.nanmedian(y, axis=0), yerr=median_error(y), marker="o", ms=4,
-                        capsize=2, label=lab)
+        for ax, y, bottom in zip(axes, (dz, B, G), BOTTOM.values()):
+            m, err = np.nanmedian(y, axis=0), median_error(y)
+            up = m > 0                  # log axes: the lower bar stops short of 0
+            bars = [np.where(up, np.minimum(err, 0.9 * m), 0.0), np.where(up, err, 0.0)]
+            line = ax.errorbar(np.where(up, p, np.nan), m, yerr=bars,
+                               marker="o", ms=4, capsize=2, label=lab)
+            low = m <= 0                # log axes: a median <= 0 marked at the bottom
+            if low.any():
+                ax.plot(p[low], np.full(low.sum(), bottom), "v",
+                        ms=7, mfc="none", color=line[0].get_color())
         Gm, dzm = np.nanmedian(G, axis=0), np.nanmedian(dz, axis=0)
         Bm = np.nanmedian(B, axis=0)
         print(f"{name}, N = {N}: {len(rs)} seeds; d log G / d log p = {exponent(p, Gm):.3f} "
@@ -114,13 +122,15 @@ def plot(folders, figures: Path):
     pp = np.geomspace(1e-6, 1e-2)
     axes[0].plot(pp, 3 * pp**0.5, "k--", lw=1, label=r"$\propto p^{1/2}$")
     axes[2].plot(pp, 0.7 * pp**0.5, "k--", lw=1, label=r"$\propto p^{1/2}$")
-    for ax, lab in zip(axes, (r"$z - z_J$", "bulk modulus $B$", "shear modulus $G$")):
+    axes[2].plot([], [], "v", mfc="none", color="0.3", ms=7,
+                 label=r"median $\leq 0$ (z = z$_J$; G: packings unstable to shear)")
+    for ax, lab, bottom in zip(axes, (r"$z - z_J$", "bulk modulus $B$", "shear modulus $G$"),
+                               BOTTOM.values()):
         ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=0.7 * bottom)
         ax.set_xlabel("pressure $p$")
         ax.set_ylabel(lab)
-    axes[0].set_yscale("symlog", linthresh=1e-2)
-    axes[1].set_yscale("log")
-    axes[2].set_yscale("symlog", linthresh=1e-3)
     handles, labels = axes[2].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
     fig.suptitle("disks compressed from jamming (median over seeds and its standard error)")
