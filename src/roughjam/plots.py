@@ -29,6 +29,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.figure import Figure
 
 from .analysis import measurement_error
@@ -226,15 +228,15 @@ def _vs_mu(axes, means: pd.DataFrame, by: str, label) -> None:
 
 def _cdf_panel(ax, curves: dict[float, np.ndarray], colours: dict, xlabel: str,
                title: str) -> None:
-    """One CDF per mu (``curves`` maps mu to its force ratios, ``colours`` mu to a colour)."""
+    """One CDF per mu (``curves`` maps mu to its force ratios, ``colours`` mu to a colour;
+    the figure's colour bar keys mu)."""
     for mu, values in sorted(curves.items()):
         x, y = ecdf(values)
-        ax.step(x, y, where="post", color=colours[mu], lw=1.2, label=rf"$\mu = {mu:g}$")
+        ax.step(x, y, where="post", color=colours[mu], lw=1.2)
     ax.set_xlabel(xlabel)
     ax.set_ylabel("CDF")
     ax.set_ylim(0, 1.02)
     ax.set_title(title, loc="left", fontsize="medium")
-    ax.legend(fontsize="small")
 
 
 def _pi_ticks(ax) -> None:
@@ -311,7 +313,7 @@ def figure4(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     mu = rows["mu"][rows["mu"] > 0]
     grid = np.geomspace(mu.min(), mu.max(), 400)
     z = 4.0 - np.searchsorted(x, grid, side="right") / x.size
-    axes[0].plot(grid, z, "k--", lw=1, label=r"$4 - \mathrm{CDF}_\infty(\mu)$")
+    axes[0].plot(grid, z, color="C3", ls=":", lw=1.8, label=r"$4 - \mathrm{CDF}_\infty(\mu)$")
     axes[0].legend(fontsize="small")
     return fig, []
 
@@ -332,7 +334,9 @@ def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
     fig = Figure(figsize=(14, 3.4), layout="constrained")
     axes = fig.subplots(1, 4)
     mus = sorted(rows["mu"].unique())
-    colours = dict(zip(mus, colormaps["viridis"](np.linspace(0, 0.9, len(mus)))))
+    cmap = ListedColormap(colormaps["viridis"](np.linspace(0, 0.9, 256)))
+    norm = LogNorm(min(mus), max(mus)) if len(mus) > 1 else LogNorm(mus[0] / 2, mus[0] * 2)
+    colours = {mu: cmap(norm(mu)) for mu in mus}
     panels = [(eps, {mu: r / mu for mu, r in curves[eps].items()}, r"$|f_t/(\mu f_n)|$")
               for eps in EPS_FIG5] + [(EPS_FIG5[-1], curves[EPS_FIG5[-1]], r"$|f_t/f_n|$")]
     for ax, tag, (eps, data, xlabel) in zip(axes, "abcd", panels):
@@ -346,7 +350,18 @@ def figure5(df: pd.DataFrame, results_dir) -> tuple[Figure | None, list[str]]:
                             "(found none)")
     _baseline_cdfs(axes[3], df, results_dir, colours)
     axes[3].set_xscale("log")
+    _crop(axes[3])
+    fig.colorbar(ScalarMappable(norm, cmap), ax=list(axes), label=r"$\mu$", pad=0.01,
+                 fraction=0.02)
     return fig, messages
+
+
+def _crop(ax) -> None:
+    """Limit a log axis to the data of its curves (no empty decades)."""
+    xs = np.concatenate([line.get_xdata() for line in ax.get_lines()] or [np.empty(0)])
+    xs = xs[np.isfinite(xs) & (xs > 0)]
+    if xs.size:
+        ax.set_xlim(np.percentile(xs, 0.5) / 1.5, xs.max() * 1.5)
 
 
 def _baseline_cdfs(ax, df: pd.DataFrame, results_dir, colours: dict) -> None:
