@@ -16,15 +16,18 @@ nav:
   - The model: model.md
   - The jamming protocol: protocol.md
   - Minimisers: minimisers.md
+  - "Minimisers: ideas dropped": minimisers-log.md
   - Packing files: file-format.md
   - Sweeps: sweeps.md
   - Drawing and export: drawing.md
   - Analysing with freud and OVITO: analysing.md
   - The Coulomb baseline: coulomb.md
+  - "The Coulomb baseline: studies": coulomb-log.md
   - Bumpy disks: bumpy.md
   - Mechanics: mechanics.md
   - Reproducing the paper: reproduction.md
   - Performance: performance.md
+  - "Performance: studies": performance-log.md
   - Architecture: architecture.md
   - Adding a model: adding-a-model.md
   - API reference: api.md
