@@ -714,11 +714,37 @@ def test_a_full_disk_keeps_the_states_written_and_lists_only_them(disk, jammed_f
 
 
 def test_a_rerun_after_a_stop_does_not_list_old_states_as_its_own(jammed_file, tmp_path):
-    import json
-
     out = tmp_path / "out"
     assert run_cli("pressure", jammed_file, "--p", "1e-4", "-o", out).returncode == 0
     (out / "pressure.json").unlink()                    # as if stopped before the summary
-    r = run_cli("pressure", jammed_file, "--p", "2e-4", "-o", out)
-    assert r.returncode == 1 and "--overwrite" in r.stderr
-    assert json.loads((out / "pressure.json").read_text())["states"] == []
+    old = (out / "p0.h5").read_bytes()
+    r = run_cli("pressure", jammed_file, "--p", "2e-4", "-o", out)    # another target
+    assert r.returncode == 2 and "--overwrite" in one_line(r.stderr)
+    assert not (out / "pressure.json").exists() and (out / "p0.h5").read_bytes() == old
+
+
+def test_a_pressure_series_stopped_before_its_end_continues_with_the_same_command(jammed_file,
+                                                                                  tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    args = ("pressure", jammed_file, "--p", "1e-4:4e-4:3", "-o", out)
+    assert run_cli(*args).returncode == 0
+    first = json.loads((out / "pressure.json").read_text())["states"]
+    (out / "pressure.json").unlink()                    # stopped after writing p0 and p1
+    (out / "p2.h5").unlink()
+    kept = [(out / f"p{k}.h5").read_bytes() for k in (0, 1)]
+    r = run_cli(*args)
+    assert r.returncode == 0 and "continuing the series" in one_line(r.stderr)
+    again = json.loads((out / "pressure.json").read_text())["states"]
+    assert [s["file"] for s in again] == ["p0.h5", "p1.h5", "p2.h5"]
+    assert again[:2] == first[:2] and [(out / f"p{k}.h5").read_bytes() for k in (0, 1)] == kept
+    assert abs(again[2]["pressure"] / 4e-4 - 1) < 2e-3 * 2
+
+
+def test_a_pressure_folder_of_another_series_is_refused(jammed_file, tmp_path):
+    out = tmp_path / "out"
+    assert run_cli("pressure", jammed_file, "--p", "1e-4", "-o", out).returncode == 0
+    (out / "pressure.json").unlink()
+    r = run_cli("pressure", jammed_file, "--p", "3e-4:6e-4:2", "-o", out)
+    assert r.returncode == 2 and "is not the state of this series" in one_line(r.stderr)

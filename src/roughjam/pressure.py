@@ -290,6 +290,14 @@ def series(packing, pressures, params: PressureParams = PressureParams()) -> dic
     return out
 
 
+def restate(target: float, packing, params: PressureParams = PressureParams()) -> PressureState:
+    """The PressureState of a state written before (``as_packing``), for a series that goes
+    on: a converged minimum if its residual is below FIRE's tolerance."""
+    converged = packing.analysis.measurements.max_residual < FireParams().tol
+    return _state(target, packing.config, packing.surface, converged, params,
+                  packing.params.rattler_threshold)
+
+
 def as_packing(packing, state: PressureState):
     """The packing (same surface and parameters) at the state's configuration."""
     return dataclasses.replace(packing, config=state.config, analysis=state.analysis)

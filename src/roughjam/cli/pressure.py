@@ -6,7 +6,8 @@ DIR/p<k>.h5, the packing at each target.  A state that is not a converged minimu
 moduli and no modes (null in the file; its line says NOT CONVERGED); a converged state with a
 negative modulus is unstable at fixed box shape (its line says UNSTABLE and names them).  Bad input (a missing or failed packing, a target
 not above the packing's own pressure, an existing DIR/pressure.json without --overwrite):
-one line, exit status 2.
+one line, exit status 2.  pressure.json is written last, of the files written; a series
+stopped before it continues with the same command (``finished_states``).
 """
 from __future__ import annotations
 
@@ -88,6 +89,33 @@ def _load(path: Path):
     return packing
 
 
+def finished_states(out: Path, packing, pressures, params) -> list:
+    """The states p0.h5, p1.h5, ... that a series stopped before its summary left in
+    ``out``, as PressureStates (``pressure.restate``): each must be of this packing's model,
+    seed and disks at its target (within 2 rtol where it converged), else UsageError."""
+    from ..pressure import restate
+    from ..storage import PackingFileError, load_packing
+
+    states = []
+    for k, target in enumerate(pressures):
+        path = out / f"p{k}.h5"
+        if not path.is_file():
+            break
+        try:
+            q = load_packing(path)
+        except PackingFileError as e:
+            raise UsageError(f"cannot continue the series in {out}: {e}") from None
+        state = restate(target, q, params) if q.analysis is not None else None
+        ours = (state is not None and q.surface == packing.surface and q.seed == packing.seed
+                and np.array_equal(q.config.radii, packing.config.radii))
+        p = q.analysis.measurements.pressure if state is not None else float("nan")
+        if not ours or (state.converged and not abs(p / target - 1) <= 2 * params.rtol):
+            raise UsageError(f"{path} is not the state of this series at p = {target:.3e}: "
+                             "pass --overwrite to start it again, or another --output")
+        states.append(state)
+    return states
+
+
 def run(args) -> int:
     from ..pressure import PressureParams, Unjammed, as_packing, compress
     from ..storage import save_packing
@@ -108,6 +136,8 @@ def run(args) -> int:
     summary = out / "pressure.json"
     if summary.exists() and not args.overwrite:
         raise UsageError(f"{summary} exists (use --overwrite to replace it)")
+    done = [] if args.overwrite or not out.is_dir() else finished_states(out, packing,
+                                                                          pressures, params)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -115,10 +145,11 @@ def run(args) -> int:
         return 1
     records = []
 
-    def progress(state):
+    def progress(state, written=False):
         k = len(records)
         name = f"p{k}.h5"           # the record only once its file is written
-        save_packing(out / name, as_packing(packing, state), overwrite=args.overwrite)
+        if not written:
+            save_packing(out / name, as_packing(packing, state), overwrite=args.overwrite)
         records.append(state.record() | {"file": name})
         r = records[-1]
         line = (f"p = {r['pressure']:.3e}  phi = {r['phi']:.6f}  z = {r['z']:.4f}  "
@@ -132,9 +163,16 @@ def run(args) -> int:
         if args.verbosity >= 0:
             print(line, flush=True)
 
+    if done:
+        print(f"roughjam pressure: continuing the series in {out} after its {len(done)} "
+              "state(s) written before", file=sys.stderr)
+    for state in done:
+        progress(state, written=True)
     status = 0
     try:
-        compress(packing, pressures, params, progress)
+        if len(done) < len(pressures):
+            start = as_packing(packing, done[-1]) if done else packing
+            compress(start, pressures[len(done):], params, progress)
     except Unjammed as e:
         print(f"roughjam pressure: stopped: {e}", file=sys.stderr)
         status = 1
