@@ -409,7 +409,7 @@ def example_points(df) -> list[tuple[int, float]]:
 def example_rows(df, results_dir):
     """One row per ``example_points``: eps closest to 0.1, then the largest N, the lowest seed.
 
-    ``df`` holds the jammed rows (``plots.load_results``); rows whose packing file is
+    ``df`` holds the jammed rows (``plots.jammed_rows``); rows whose packing file is
     missing are passed over.
     """
     if df.empty:
