@@ -24,58 +24,18 @@ model touches.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Mapping, Protocol
+from typing import Any, Callable, Mapping
 
 from . import bumpy, coulomb
 from .analysis import analyse as rough_analyse
 from .bumpy import BumpyModel
+from .contract import Model  # noqa: F401  (the contract, re-exported with the registry)
 from .coulomb import CoulombModel
 from .md import MdParams
 from .minimisers import make_minimiser
 from .model import contacts as rough_contacts
 from .surfaces import PROFILES, TriangleSurface
 from .system import System
-
-class Model(Protocol):
-    """What every model is: its declarations (module docstring) and what the protocol,
-    files, sweeps and the command line read of any model."""
-
-    key: ClassVar[str]
-    FIELDS: ClassVar[dict]
-    REQUIRED: ClassVar[tuple]
-    TITLE: ClassVar[str]
-    HELP: ClassVar[dict]
-    RELAXATIONS: ClassVar[tuple]
-    CAPABILITIES: ClassVar[frozenset]
-    BASELINE: ClassVar[bool]
-    PERTURBATIVE: ClassVar[bool]
-
-    @property
-    def max_f(self) -> float:
-        """How far beyond R_i + R_j a pair can touch, in units of R_i + R_j (0 for disks)."""
-
-    @property
-    def max_slope(self) -> float:
-        """The largest |f_t / f_n| of a contact: the effective friction coefficient."""
-
-    @property
-    def smooth(self) -> bool:
-        """True when the model is exactly frictionless harmonic disks."""
-
-    @property
-    def label(self) -> str:
-        """A label for plots (matplotlib mathtext)."""
-
-    @property
-    def name(self) -> str:
-        """A readable token for file names."""
-
-    def check_size(self, radius_small: float) -> None:
-        """Refuse (ValueError naming the parameter) particles too small for the model."""
-
-    def to_attrs(self) -> dict:
-        """``model`` (the key) and every parameter, as file attributes."""
-
 
 # what a model may declare: files for viewers, trajectories, the Hessian and moduli,
 # compression to target pressures (which needs the Hessian's moduli)

@@ -8,9 +8,11 @@ members below.  ``docs/adding-a-model.md`` says how to add one.
 """
 from __future__ import annotations
 
-from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
+from typing import ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+
+from ..contract import Model
 
 MAX_F = 2.0     # the largest roughness amplitude max |f| the model is run with
 
@@ -56,48 +58,24 @@ def n_coordinates(surface) -> int:
 
 
 @runtime_checkable
-class Surface(Protocol):
+class Surface(Model, Protocol):
     """A rough surface: a profile f(theta) (period pi) in the pair overlap
     h_ij = r_ij - (R_i + R_j)(1 - f(omega_ij)).
 
     f > 0 lets the centres come closer before they touch, so the outline that a point
     probe (R_j -> 0) touches is r(theta) = R (1 - f(theta)) (``draw.body_outline``).
 
-    Attributes:
-        key: the model's stable name ("triangle", "sine"; ``models.MODELS``), the word
-            for it on the command line (--model), in sweep files, files and tables.
-        FIELDS: the constructor's parameters and their types, in order; sweep files
-            and the command line take exactly these.
+    Beyond the members of every model (``contract.Model``: for a surface max_f = max |f|,
+    max_slope = max |f'| = mu, smooth when f = 0), it gives the compiled kernels ``params``
+    and its profile.
     """
 
-    key: ClassVar[str]
     PARAMS: ClassVar[type]  # the namedtuple type of ``params``: it selects KERNEL
     KERNEL: ClassVar        # the compiled profile (omega, params) -> (f, f', f'')
-    FIELDS: ClassVar[dict[str, type]]
 
     @property
     def params(self) -> NamedTuple:
         """Parameters of the compiled profile; their namedtuple type selects the kernel."""
-
-    @property
-    def max_f(self) -> float:
-        """max |f|: a pair can touch only for r < (R_i + R_j)(1 + max_f)."""
-
-    @property
-    def max_slope(self) -> float:
-        """max |f'|, the effective friction coefficient mu of the profile."""
-
-    @property
-    def smooth(self) -> bool:
-        """True when f = 0: the model is then exactly harmonic disks."""
-
-    @property
-    def label(self) -> str:
-        """A short label for plots and summaries (matplotlib mathtext)."""
-
-    @property
-    def name(self) -> str:
-        """A stable token for file names, distinct for distinct parameters."""
 
     def f(self, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """f(theta), f'(theta), f''(theta), vectorised (for plots and tests)."""
@@ -112,5 +90,4 @@ class Surface(Protocol):
         curvature is estimated and ``r_min`` the smallest radius.
         """
 
-    def to_attrs(self) -> dict[str, Any]:
-        """The parameters as file attributes: ``model`` (the key) and every field."""
+
