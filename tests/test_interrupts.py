@@ -14,10 +14,11 @@ from roughjam.interrupts import deferred
 # after batch) and sleeps nothing: the parent's signal lands inside a compiled loop
 SCRIPT = """
 import sys, roughjam as rj
+from roughjam.bumpy import BumpyModel
 from roughjam.coulomb import CoulombModel
 surfaces = {"triangle": rj.TriangleSurface(n=10000, mu=1.0, eps=0.1),
             "frictionless": rj.smooth_disks(), "sine": rj.SineSurface(n=100, mu=1.0),
-            "coulomb": CoulombModel(mu=1.0)}
+            "coulomb": CoulombModel(mu=1.0), "bumpy": BumpyModel(n=10, mu=1.0)}
 name, how = sys.argv[1], sys.argv[2]
 minimiser = "fire" if how == "observed" else how
 said = []
@@ -51,7 +52,7 @@ def interrupted(args, signum, delay=0.3):
 @pytest.mark.parametrize("name, minimiser", [("triangle", "fire"), ("frictionless", "fire"),
                                              ("triangle", "lbfgs"), ("sine", "fire"),
                                              ("triangle", "observed"), ("coulomb", "fire"),
-                                             ("triangle", "md")])
+                                             ("bumpy", "fire"), ("triangle", "md")])
 def test_ctrl_c_in_a_compiled_loop_raises_keyboard_interrupt(name, minimiser):
     rc, out, err = interrupted([sys.executable, "-c", SCRIPT, name, minimiser], signal.SIGINT)
     assert rc == 7 and "KeyboardInterrupt" in out, (rc, out, err)
