@@ -1,25 +1,12 @@
 """The interaction models: one table, name -> model, that every path asks.
 
 A model is a frozen dataclass of its parameters that says what it is and what it can do
-(plain data, so that the classes sit below the engine):
-
-    key           -- its stable name ("triangle", "sine", "coulomb"): the word for the model
-                     on the command line (--model), in sweep files (model = ...), packing
-                     files (the attribute model) and results tables (the column model)
-    FIELDS        -- its parameters and their types; REQUIRED those a sweep grid must list
-    TITLE         -- its name in legends; BASELINE: drawn as a baseline (dashed) beside
-                     the surface models' curves in the paper's figures
-    PERTURBATIVE  -- whether it is the paper's expansion around disks, valid for small
-                     max_f (the protocol warns beyond ``protocol.ROUGHNESS_LIMIT``)
-    HELP          -- a few words per parameter, for the command line's help
-    RELAXATIONS   -- the ``JamParams.minimiser`` values it accepts
-    CAPABILITIES  -- what else it supports, of ``CAPABILITY``
-    to_attrs(), from_attrs(attrs)
-
-and ``PLUGS`` joins each class to the code that runs it (``Plug``): its engine, contacts,
-analysis and any state of its own in packing files.  Nothing outside this module and the
-models' own modules branches on a model; ``docs/adding-a-model.md`` lists the files a new
-model touches.
+(``contract.Model``: its key, the word for it on the command line, in sweep files, packing
+files and results tables; its fields, relaxations and capabilities).  ``PLUGS`` joins each
+class to the code that runs it (``Plug``): its engine, contacts, analysis and any state of
+its own in packing files; ``MODELS`` names the classes.  Nothing outside this module and
+the models' own modules branches on a model; ``docs/adding-a-model.md`` lists the files a
+new model touches.
 """
 from __future__ import annotations
 
@@ -41,7 +28,6 @@ from .system import System
 # compression to target pressures (which needs the Hessian's moduli)
 CAPABILITY = {"export": "export to GSD and XYZ", "trajectory": "trajectories (--trajectory)",
               "mechanics": "the Hessian, modes and moduli", "pressure": "pressure series"}
-
 
 
 @dataclass(frozen=True)
