@@ -108,3 +108,26 @@ def validate(obj) -> None:
     """Run ``obj.CHECKS`` on the fields of a frozen dataclass, storing the converted values."""
     for name, check in type(obj).CHECKS.items():
         object.__setattr__(obj, name, check(name, getattr(obj, name)))
+
+
+def md_step(dt: float, damping: float, damping_rot: float, radius_small: float, k: float,
+            k_name: str) -> None:
+    """Refuse (``fail``) a damped velocity-Verlet step outside its stable range for the
+    lightest disk, m = pi R^2 at R = radius_small, whose stiffest contact mode is k / k_n
+    (``k_name``, the name of k in the message):
+
+      dt          dt < sqrt(m / max(1, k))   (omega dt < 2 on one contact's spring)
+      damping     b dt / (2 m) < 1           (else the damped half-kick 1 - g dt/2 reverses v)
+      damping_rot b_r dt / m < 1             (g = 2 b_r / m on the rotations)
+    """
+    m = math.pi * radius_small ** 2
+    limit = math.sqrt(m / max(1.0, k))
+    if not dt < limit:
+        fail("dt", f"below sqrt(m / max(1, {k_name})) = {limit:.6g} for {k_name} = {k:.4g} "
+             f"and radius_small = {radius_small:g} (the MD step's stability limit)", dt)
+    if not damping * dt / (2 * m) < 1:
+        fail("damping", f"below 2 m / dt = {2 * m / dt:.6g} for dt = {dt:g} and radius_small "
+             f"= {radius_small:g} (the damped MD step's stability limit)", damping)
+    if not damping_rot * dt / m < 1:
+        fail("damping_rot", f"below m / dt = {m / dt:.6g} for dt = {dt:g} and radius_small = "
+             f"{radius_small:g} (the damped MD step's stability limit)", damping_rot)

@@ -94,28 +94,10 @@ class MdParams:
 
     def check_size(self, radius_small: float, stiffness: float = 1.0) -> None:
         """Refuse (ValueError naming the parameter) options beyond the stable range for the
-        lightest disk, m = pi R^2 at R = radius_small, with the stiffest contact mode
-        ``stiffness`` k / k_n (``md_stiffness``); ``CoulombModel.check_size``'s limits:
-
-          dt          dt < sqrt(m / max(1, k))
-          damping     b dt / (2 m) < 1
-          damping_rot b_r dt / m < 1
-        """
-        m = math.pi * radius_small ** 2
-        k = max(1.0, stiffness)
-        limit = math.sqrt(m / k)
-        if not self.dt < limit:
-            checks.fail("dt", f"below sqrt(m / k) = {limit:.6g} for the surface's stiffness "
-                        f"k = {k:.4g} and radius_small = {radius_small:g} (the MD step's "
-                        "stability limit)", self.dt)
-        if not self.damping * self.dt / (2 * m) < 1:
-            checks.fail("damping", f"below 2 m / dt = {2 * m / self.dt:.6g} for dt = "
-                        f"{self.dt:g} and radius_small = {radius_small:g} (the damped MD "
-                        "step's stability limit)", self.damping)
-        if not self.damping_rot * self.dt / m < 1:
-            checks.fail("damping_rot", f"below m / dt = {m / self.dt:.6g} for dt = {self.dt:g} "
-                        f"and radius_small = {radius_small:g} (the damped MD step's stability "
-                        "limit)", self.damping_rot)
+        lightest disk, with the stiffest contact mode ``stiffness`` k / k_n
+        (``md_stiffness``): ``checks.md_step``, the limits of the Coulomb model's MD."""
+        checks.md_step(self.dt, self.damping, self.damping_rot, radius_small, stiffness,
+                       "k")
 
 
 def md_stiffness(surface, radius_small: float) -> float:

@@ -1,7 +1,6 @@
 """The Coulomb model's parameters: plain data, their checks and the integrator's stable range."""
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from typing import ClassVar
 
@@ -74,27 +73,9 @@ class CoulombModel:
 
     def check_size(self, radius_small: float) -> None:
         """Refuse (ValueError naming the parameter) options beyond the integrator's stable
-        range for the lightest disk, m = pi R^2 at R = radius_small (``md_loop``):
-
-          damping     b dt / (2 m) < 1     (else the damped half-kick 1 - g dt/2 reverses v)
-          damping_rot b_r dt / m < 1       (g = 2 b_r / m on the rotations)
-          dt          dt < sqrt(m / max(1, k_t))  (velocity Verlet on one contact's spring,
-                      translations and rotations: omega dt < 2)
-        """
-        m = math.pi * radius_small ** 2
-        limit = math.sqrt(m / max(1.0, self.k_t))
-        if not self.dt < limit:
-            checks.fail("dt", f"below sqrt(m / max(1, k_t)) = {limit:.6g} for k_t = "
-                        f"{self.k_t:g} and radius_small = {radius_small:g} (the MD step's "
-                        "stability limit)", self.dt)
-        if not self.damping * self.dt / (2 * m) < 1:
-            checks.fail("damping", f"below 2 m / dt = {2 * m / self.dt:.6g} for dt = "
-                        f"{self.dt:g} and radius_small = {radius_small:g} (the damped MD "
-                        "step's stability limit)", self.damping)
-        if not self.damping_rot * self.dt / m < 1:
-            checks.fail("damping_rot", f"below m / dt = {m / self.dt:.6g} for dt = {self.dt:g} "
-                        f"and radius_small = {radius_small:g} (the damped MD step's stability "
-                        "limit)", self.damping_rot)
+        range for the lightest disk (``checks.md_step``, with the contact's k = k_t when it
+        exceeds k_n = 1)."""
+        checks.md_step(self.dt, self.damping, self.damping_rot, radius_small, self.k_t, "k_t")
 
     @property
     def max_f(self) -> float:
